@@ -1,0 +1,292 @@
+//! GPU orchestration of the analysis passes: pipelines are compiled once per device
+//! ([`AnalysisPasses::new`]); [`AnalysisPasses::run`] records edges, diffusion and hessian.
+
+use super::{AnalysisParams, Descriptor};
+use crate::error::Result;
+use crate::gbuffer::GpuGBuffer;
+use crate::gpu::{readback, Gpu};
+use std::time::{Duration, Instant};
+use wgpu::util::DeviceExt;
+
+const COMMON: &str = include_str!("../../shaders/analysis_common.wgsl");
+/// Dynamic-offset stride of the per-step uniform.
+const STEP_STRIDE: u64 = 256;
+const WORKGROUP: u32 = 8;
+
+/// Wall time of each stage when [`AnalysisPasses::run`] is asked to time them.
+#[derive(Clone, Debug, Default)]
+pub struct StageTimes {
+    /// (stage label, time) in pipeline order.
+    pub stages: Vec<(&'static str, Duration)>,
+}
+
+/// The descriptor's buffers on the GPU.
+pub struct GpuDescriptor {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// (ws, wc, c, iterations) per pixel.
+    pub edges: wgpu::Buffer,
+    /// Diffused gradient g (vec2 per pixel).
+    pub g: wgpu::Buffer,
+    /// (κu, κv, ux, uy) per pixel.
+    pub curv: wgpu::Buffer,
+}
+
+impl GpuDescriptor {
+    /// Reads everything back.
+    pub fn download(&self, gpu: &Gpu) -> Result<Descriptor> {
+        Ok(Descriptor {
+            width: self.width,
+            height: self.height,
+            edges: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.edges)?),
+            g: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.g)?),
+            curv: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.curv)?),
+        })
+    }
+}
+
+/// The three compiled compute pipelines and their layouts.
+pub struct AnalysisPasses {
+    edges: wgpu::ComputePipeline,
+    diffusion: wgpu::ComputePipeline,
+    hessian: wgpu::ComputePipeline,
+    edges_layout: wgpu::BindGroupLayout,
+    diffusion_layout: wgpu::BindGroupLayout,
+    step_layout: wgpu::BindGroupLayout,
+    hessian_layout: wgpu::BindGroupLayout,
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform(binding: u32, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn pipeline(gpu: &Gpu, name: &str, source: &str, layouts: &[&wgpu::BindGroupLayout]) -> wgpu::ComputePipeline {
+    let label = format!("lightwarp.analysis.{name}");
+    let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(format!("{COMMON}\n{source}").into()),
+    });
+    let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
+    let layout = gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(&label),
+        bind_group_layouts: &layouts,
+        immediate_size: 0,
+    });
+    gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(&label),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+fn layout(gpu: &Gpu, name: &str, entries: &[wgpu::BindGroupLayoutEntry]) -> wgpu::BindGroupLayout {
+    gpu.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(&format!("lightwarp.analysis.{name}")),
+        entries,
+    })
+}
+
+fn bind(gpu: &Gpu, layout: &wgpu::BindGroupLayout, resources: &[wgpu::BindingResource<'_>]) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = resources
+        .iter()
+        .enumerate()
+        .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: r.clone() })
+        .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
+}
+
+impl AnalysisPasses {
+    /// Compiles the pipelines.
+    pub fn new(gpu: &Gpu) -> Self {
+        let texture = wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Uint,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let edges_layout =
+            layout(gpu, "edges", &[uniform(0, false), texture, storage(2, true), storage(3, false), storage(4, false)]);
+        let diffusion_layout =
+            layout(gpu, "diffusion", &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)]);
+        let step_layout = layout(gpu, "diffusion.step", &[uniform(0, true)]);
+        let hessian_layout =
+            layout(gpu, "hessian", &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)]);
+        AnalysisPasses {
+            edges: pipeline(gpu, "edges", include_str!("../../shaders/edges.wgsl"), &[&edges_layout]),
+            diffusion: pipeline(
+                gpu,
+                "diffusion",
+                include_str!("../../shaders/diffusion.wgsl"),
+                &[&diffusion_layout, &step_layout],
+            ),
+            hessian: pipeline(gpu, "hessian", include_str!("../../shaders/hessian.wgsl"), &[&hessian_layout]),
+            edges_layout,
+            diffusion_layout,
+            step_layout,
+            hessian_layout,
+        }
+    }
+
+    /// Runs the descriptor on `gb`. With `times`, every stage is submitted and waited for
+    /// on its own and its wall time recorded (for benchmarks); otherwise one submission.
+    pub fn run(
+        &self,
+        gpu: &Gpu,
+        gb: &GpuGBuffer,
+        params: &AnalysisParams,
+        mut times: Option<&mut StageTimes>,
+    ) -> Result<GpuDescriptor> {
+        params.check()?;
+        let (w, h) = (gb.width(), gb.height());
+        let importance = params.importance_values(w, h)?;
+        let u = params.uniforms(w, h, gb.footprint, importance.is_some());
+        let device = &gpu.device;
+        let init = |label: &str, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let params_buf = init("lightwarp.analysis.params", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM);
+        let imp_buf = init(
+            "lightwarp.analysis.importance",
+            bytemuck::cast_slice(importance.as_deref().unwrap_or(&[0.0])),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let n = (w * h) as u64;
+        let buffer = |label: &str, bytes: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: n * bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let edges = buffer("lightwarp.analysis.edges", 16);
+        let g = [buffer("lightwarp.analysis.g0", 8), buffer("lightwarp.analysis.g1", 8)];
+        let curv = buffer("lightwarp.analysis.curv", 16);
+        let steps = u.iterations;
+        let step_data: Vec<u8> = (0..steps.max(1))
+            .flat_map(|s| {
+                let mut block = vec![0u8; STEP_STRIDE as usize];
+                block[..4].copy_from_slice(&s.to_le_bytes());
+                block
+            })
+            .collect();
+        let step_buf = init("lightwarp.analysis.diffusion.step", &step_data, wgpu::BufferUsages::UNIFORM);
+
+        let gb_view = gb.texture.create_view(&Default::default());
+        let edges_bind = bind(
+            gpu,
+            &self.edges_layout,
+            &[
+                params_buf.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&gb_view),
+                imp_buf.as_entire_binding(),
+                edges.as_entire_binding(),
+                g[0].as_entire_binding(),
+            ],
+        );
+        let ping_pong: Vec<wgpu::BindGroup> = (0..2)
+            .map(|k| {
+                let r = [
+                    params_buf.as_entire_binding(),
+                    edges.as_entire_binding(),
+                    g[k].as_entire_binding(),
+                    g[1 - k].as_entire_binding(),
+                ];
+                bind(gpu, &self.diffusion_layout, &r)
+            })
+            .collect();
+        let step_bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lightwarp.analysis.diffusion.step"),
+            layout: &self.step_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &step_buf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(16),
+                }),
+            }],
+        });
+        let final_g = (steps % 2) as usize;
+        let hessian_bind = bind(
+            gpu,
+            &self.hessian_layout,
+            &[
+                params_buf.as_entire_binding(),
+                edges.as_entire_binding(),
+                g[final_g].as_entire_binding(),
+                curv.as_entire_binding(),
+            ],
+        );
+        let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
+
+        let mut enc = device.create_command_encoder(&Default::default());
+        let mut stage = |enc: &mut wgpu::CommandEncoder, name: &'static str, record: &dyn Fn(&mut wgpu::ComputePass)| {
+            let start = Instant::now();
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(name),
+                    timestamp_writes: None,
+                });
+                record(&mut pass);
+            }
+            if let Some(t) = times.as_deref_mut() {
+                let done = std::mem::replace(enc, device.create_command_encoder(&Default::default()));
+                gpu.queue.submit([done.finish()]);
+                gpu.wait();
+                t.stages.push((name, start.elapsed()));
+            }
+        };
+        stage(&mut enc, "lightwarp.analysis.edges", &|pass| {
+            pass.set_pipeline(&self.edges);
+            pass.set_bind_group(0, &edges_bind, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        });
+        stage(&mut enc, "lightwarp.analysis.diffusion", &|pass| {
+            pass.set_pipeline(&self.diffusion);
+            for s in 0..steps {
+                pass.set_bind_group(0, &ping_pong[(s % 2) as usize], &[]);
+                pass.set_bind_group(1, &step_bind, &[(s as u64 * STEP_STRIDE) as u32]);
+                pass.dispatch_workgroups(groups.0, groups.1, 1);
+            }
+        });
+        stage(&mut enc, "lightwarp.analysis.hessian", &|pass| {
+            pass.set_pipeline(&self.hessian);
+            pass.set_bind_group(0, &hessian_bind, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        });
+        gpu.queue.submit([enc.finish()]);
+        Ok(GpuDescriptor { width: w, height: h, edges, g: g.into_iter().nth(final_g).expect("two buffers"), curv })
+    }
+}

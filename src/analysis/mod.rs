@@ -1,0 +1,220 @@
+//! **analysis**: the paper's view-centred multi-scale shape descriptor (Section 4,
+//! Algorithm 1), on the GPU ([`descriptor`]) and as a plain-Rust twin ([`cpu`]).
+//!
+//! Three passes, named the same in Rust, WGSL and GPU labels:
+//! - `edges`: ws (Sobel on depth), wc (dihedral angle), conductance c = 1 - max(ws, wc),
+//!   per-pixel iteration count from the importance map, and g0 = -n.xy / nz;
+//! - `diffusion`: Perona–Malik iterations on g;
+//! - `hessian`: Sobel of g per image height, blended to zero by c, and its eigenvectors.
+//!
+//! Signs and units (ARCHITECTURE.md): concave is positive; curvatures are measured per image
+//! height, so the same view at another resolution gives the same numbers.
+
+pub mod cpu;
+pub mod descriptor;
+
+use crate::error::{Error, Result};
+use bytemuck::{Pod, Zeroable};
+use glam::Vec2;
+use std::path::{Path, PathBuf};
+
+pub use descriptor::{AnalysisPasses, GpuDescriptor, StageTimes};
+
+/// Where the diffusion keeps fine detail (Section 4.3, Figure 6 right).
+#[derive(Clone, Debug, Default)]
+pub enum Importance {
+    /// The same feature scale everywhere.
+    #[default]
+    Uniform,
+    /// A greyscale image: white keeps the finest detail, black gets the full `scale`.
+    Map(PathBuf),
+    /// Fine detail around a point (fractions of width and height, 0,0 top left), fading to
+    /// the full scale at `radius` (fraction of the image height).
+    Focus {
+        /// Centre, in [0, 1]², row-down.
+        center: Vec2,
+        /// Radius as a fraction of the image height.
+        radius: f32,
+    },
+}
+
+/// Parameters of the descriptor. Defaults follow ARCHITECTURE.md.
+#[derive(Clone, Debug)]
+pub struct AnalysisParams {
+    /// Feature scale: the standard deviation of the equivalent Gaussian blur of the
+    /// diffusion, as a fraction of the image height.
+    pub scale: f32,
+    /// Explicit iteration count; overrides `scale` (benchmarks, tests).
+    pub iterations: Option<u32>,
+    /// Depth slope (tan of the angle to the image plane) where ws starts, and where it is 1.
+    pub silhouette_slope: (f32, f32),
+    /// Dihedral angle in degrees where wc starts, and where it is 1.
+    pub crease_angle: (f32, f32),
+    /// Per-pixel importance.
+    pub importance: Importance,
+}
+
+impl Default for AnalysisParams {
+    fn default() -> Self {
+        AnalysisParams {
+            scale: 0.005,
+            iterations: None,
+            // Dead zones: a linear ramp would lower the conductance on steep but smooth
+            // surface and bias the curvature near outlines (DESIGN.md §5).
+            silhouette_slope: (4.0, 12.0),
+            crease_angle: (15.0, 30.0),
+            importance: Importance::Uniform,
+        }
+    }
+}
+
+/// The uniform block shared by the analysis shaders (`Params` in analysis_common.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Uniforms {
+    size: [u32; 2],
+    iterations: u32,
+    has_importance: u32,
+    footprint: [f32; 2],
+    slope: [f32; 2],
+    angle: [f32; 2],
+    nz_min: f32,
+    per_height: f32,
+}
+
+/// Guard for g0 near silhouettes: |g| ≤ 1/NZ_MIN (a slope of 87°).
+const NZ_MIN: f32 = 0.05;
+
+impl Uniforms {
+    /// Diffusion iterations at full scale.
+    pub fn iterations(&self) -> u32 {
+        self.iterations
+    }
+}
+
+impl AnalysisParams {
+    /// Checks ranges; the message names the option.
+    pub fn check(&self) -> Result<()> {
+        if !(self.scale >= 0.0 && self.scale <= 0.1) {
+            return Err(Error::Invalid(format!("--scale {} is out of range (0 to 0.1 of the image height)", self.scale)));
+        }
+        if let Some(n) = self.iterations {
+            if n > 10_000 {
+                return Err(Error::Invalid(format!("--iterations {n} is out of range (0 to 10000)")));
+            }
+        }
+        if let Importance::Focus { center, radius } = &self.importance {
+            if !center.is_finite() || !(*radius > 0.0 && radius.is_finite()) {
+                return Err(Error::Invalid("--focus needs finite X,Y and a positive --focus-radius".into()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Diffusion iterations at full scale for an image `height` pixels tall: the explicit
+    /// 4-neighbour step with rate 1/4 blurs like a Gaussian of variance N/2 pixels².
+    pub fn iterations_for(&self, height: u32) -> u32 {
+        self.iterations.unwrap_or_else(|| {
+            let sigma = self.scale * height as f32;
+            (2.0 * sigma * sigma).round() as u32
+        })
+    }
+
+    /// The shader uniforms for a `width` x `height` frame.
+    pub fn uniforms(&self, width: u32, height: u32, footprint: (f32, f32), has_importance: bool) -> Uniforms {
+        Uniforms {
+            size: [width, height],
+            iterations: self.iterations_for(height),
+            has_importance: has_importance as u32,
+            footprint: [footprint.0, footprint.1],
+            slope: [self.silhouette_slope.0, self.silhouette_slope.1],
+            angle: [self.crease_angle.0.to_radians(), self.crease_angle.1.to_radians()],
+            nz_min: NZ_MIN,
+            per_height: height as f32 / 8.0,
+        }
+    }
+
+    /// Per-pixel importance in [0, 1] at `width` x `height`, or `None` when uniform.
+    pub fn importance_values(&self, width: u32, height: u32) -> Result<Option<Vec<f32>>> {
+        match &self.importance {
+            Importance::Uniform => Ok(None),
+            Importance::Map(path) => load_importance(path, width, height).map(Some),
+            Importance::Focus { center, radius } => {
+                let (w, h) = (width as f32, height as f32);
+                let c = *center * Vec2::new(w, h);
+                let r = radius * h;
+                Ok(Some(
+                    (0..width * height)
+                        .map(|i| {
+                            let p = Vec2::new((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
+                            1.0 - smoothstep(0.0, r, p.distance(c))
+                        })
+                        .collect(),
+                ))
+            }
+        }
+    }
+}
+
+fn load_importance(path: &Path, width: u32, height: u32) -> Result<Vec<f32>> {
+    let img = image::ImageReader::open(path)
+        .map_err(|e| Error::io(path, e))?
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?
+        .decode()
+        .map_err(|e| Error::input(path, format!("not a readable importance image: {e}")))?;
+    let grey = image::imageops::resize(&img.to_luma32f(), width, height, image::imageops::FilterType::Triangle);
+    Ok(grey.into_raw().into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
+}
+
+/// GLSL/WGSL smoothstep, shared by the CPU twin.
+pub fn smoothstep(lo: f32, hi: f32, x: f32) -> f32 {
+    let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// The descriptor read back to the CPU (or made by the CPU twin).
+#[derive(Clone, Debug)]
+pub struct Descriptor {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// (ws, wc, conductance c, iteration count) per pixel.
+    pub edges: Vec<[f32; 4]>,
+    /// The diffused depth gradient g.
+    pub g: Vec<[f32; 2]>,
+    /// (κu, κv, ux, uy) per pixel: κu ≥ κv per image height, u unit, view space (y up).
+    pub curv: Vec<[f32; 4]>,
+}
+
+impl Descriptor {
+    /// Silhouette weight.
+    pub fn ws(&self, i: usize) -> f32 {
+        self.edges[i][0]
+    }
+    /// Crease weight.
+    pub fn wc(&self, i: usize) -> f32 {
+        self.edges[i][1]
+    }
+    /// Conductance.
+    pub fn conductance(&self, i: usize) -> f32 {
+        self.edges[i][2]
+    }
+    /// Largest principal curvature.
+    pub fn ku(&self, i: usize) -> f32 {
+        self.curv[i][0]
+    }
+    /// Smallest principal curvature.
+    pub fn kv(&self, i: usize) -> f32 {
+        self.curv[i][1]
+    }
+    /// Principal direction of κu (view space, y up); v is u turned by +90°.
+    pub fn u(&self, i: usize) -> Vec2 {
+        Vec2::new(self.curv[i][2], self.curv[i][3])
+    }
+    /// Mean curvature H = (κu + κv) / 2.
+    pub fn mean(&self, i: usize) -> f32 {
+        0.5 * (self.curv[i][0] + self.curv[i][1])
+    }
+}

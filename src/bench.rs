@@ -1,0 +1,123 @@
+//! `lightwarp bench`: per-stage times of the pipeline at stated sizes, GPU beside the CPU
+//! twin. Wall time per stage (each stage submitted and waited for on its own) after a
+//! warm-up frame, median of several runs. Never asserted in tests.
+
+use crate::analysis::{cpu, AnalysisParams, StageTimes};
+use crate::engine::Engine;
+use crate::error::Result;
+use crate::scene::{procedural, CameraSpec, NormalMode};
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchSpec {
+    /// Image sizes.
+    pub sizes: Vec<(u32, u32)>,
+    /// Diffusion iterations.
+    pub iterations: u32,
+    /// Cube-face subdivision of the sculpture (12 n² triangles).
+    pub detail: u32,
+    /// Timed runs per size (after one warm-up).
+    pub runs: usize,
+}
+
+impl Default for BenchSpec {
+    fn default() -> Self {
+        BenchSpec { sizes: vec![(800, 600), (1920, 1080)], iterations: 20, detail: 91, runs: 7 }
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Runs the benchmark and returns a printable report.
+pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
+    let mesh = procedural::sculpture(spec.detail);
+    let (center, radius) = mesh.bounding_sphere();
+    let gpu_mesh = engine.upload_mesh(&mesh, NormalMode::default())?;
+    let params = AnalysisParams { iterations: Some(spec.iterations), ..Default::default() };
+    let mut out = String::new();
+    let _ = writeln!(out, "adapter: {}", engine.gpu.describe());
+    let _ = writeln!(
+        out,
+        "mesh: procedural sculpture, {} triangles; {} diffusion iterations; median of {} runs after a warm-up; CPU twin on {} threads",
+        mesh.triangle_count(),
+        spec.iterations,
+        spec.runs,
+        rayon::current_num_threads()
+    );
+    for &(w, h) in &spec.sizes {
+        let camera = CameraSpec::default().frame(center, radius, w, h)?;
+        let mut rows: Vec<(String, Vec<Duration>)> = Vec::new();
+        let mut record = |name: &str, d: Duration| match rows.iter_mut().find(|r| r.0 == name) {
+            Some(r) => r.1.push(d),
+            None => rows.push((name.to_string(), vec![d])),
+        };
+        for run in 0..=spec.runs {
+            let t = Instant::now();
+            let gb = engine.gbuffer(&gpu_mesh, &camera)?;
+            engine.gpu.wait();
+            let t_gbuffer = t.elapsed();
+            let mut times = StageTimes::default();
+            let desc = engine.analyse(&gb, &params, Some(&mut times))?;
+            let t = Instant::now();
+            let _ = desc.download(&engine.gpu)?;
+            let t_readback = t.elapsed();
+            let cpu_gb = gb.download(&engine.gpu)?;
+            let cpu_times = cpu_stages(&cpu_gb, &params)?;
+            if run == 0 {
+                continue; // warm-up: lazy shader compilation, first allocations
+            }
+            record("gpu gbuffer", t_gbuffer);
+            for (name, d) in times.stages {
+                record(&format!("gpu {}", name.trim_start_matches("lightwarp.")), d);
+            }
+            record("gpu readback (descriptor)", t_readback);
+            for (name, d) in cpu_times {
+                record(&format!("cpu {name}"), d);
+            }
+        }
+        let _ = writeln!(out, "\n{w}x{h}:");
+        let mut gpu_analysis = 0.0;
+        let mut cpu_analysis = 0.0;
+        for (name, v) in &rows {
+            let m = ms(median(v.clone()));
+            let per_iter = if name.ends_with("diffusion") && spec.iterations > 0 {
+                format!("  ({:.2} ms per iteration)", m / spec.iterations as f64)
+            } else {
+                String::new()
+            };
+            let _ = writeln!(out, "  {name:<32} {m:9.2} ms{per_iter}");
+            if name.starts_with("gpu analysis") {
+                gpu_analysis += m;
+            } else if name.starts_with("cpu analysis") {
+                cpu_analysis += m;
+            }
+        }
+        let _ = writeln!(out, "  {:<32} {gpu_analysis:9.2} ms", "gpu analysis total");
+        let _ = writeln!(out, "  {:<32} {cpu_analysis:9.2} ms", "cpu analysis total");
+    }
+    Ok(out)
+}
+
+fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Result<Vec<(&'static str, Duration)>> {
+    let u = params.uniforms(gb.width, gb.height, gb.footprint, false);
+    let t = Instant::now();
+    let (edges, g0) = cpu::edges(gb, &u, None);
+    let t_edges = t.elapsed();
+    let t = Instant::now();
+    let g = cpu::diffusion(&u, &edges, g0, u.iterations());
+    let t_diff = t.elapsed();
+    let t = Instant::now();
+    let _ = cpu::hessian(&u, &edges, &g);
+    let t_hess = t.elapsed();
+    Ok(vec![("analysis.edges", t_edges), ("analysis.diffusion", t_diff), ("analysis.hessian", t_hess)])
+}
+

@@ -1,0 +1,221 @@
+//! Command-line arguments (clap). Parsing only: every verb calls the library.
+
+use clap::{Args, Parser, Subcommand};
+use glam::{Vec2, Vec3};
+use lightwarp::analysis::{AnalysisParams, Importance};
+use lightwarp::pipeline::{AnalysisDevice, CurvatureJob};
+use lightwarp::scene::{CameraSpec, NormalMode, UpAxis};
+use lightwarp::view::{Background, CurvatureStyle};
+use lightwarp::{BackendChoice, Error, Result};
+use std::path::PathBuf;
+
+/// Light warping for enhanced surface depiction: shape descriptors and curvature views.
+#[derive(Parser, Debug)]
+#[command(name = "lightwarp", version, about, long_about = None)]
+pub struct Cli {
+    /// Print the adapter and each step.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+    /// wgpu backend: auto, vulkan, gl, metal, dx12 (default: WGPU_BACKEND, else auto).
+    #[arg(long, global = true, default_value = "auto")]
+    pub backend: String,
+    /// The verb.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Verbs.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render the multi-scale shape descriptor as a curvature illustration.
+    ///
+    /// Warm hues are concave, cold hues convex; silhouettes and creases are black.
+    ///
+    /// Examples:
+    ///   lightwarp curvature                          (the built-in sculpture)
+    ///   lightwarp curvature bunny.obj -o bunny.png --raw bunny.exr
+    ///   lightwarp curvature cow.obj --azimuth 60 --elevation 20 --scale 0.01
+    ///   lightwarp curvature face.obj --focus 0.5,0.6 --focus-radius 0.2
+    #[command(verbatim_doc_comment)]
+    Curvature(CurvatureArgs),
+    /// Print the adapter, its backend and the limits lightwarp uses.
+    Info,
+    /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
+    Bench(BenchArgs),
+}
+
+/// Camera options shared by the rendering verbs.
+#[derive(Args, Debug)]
+pub struct CameraArgs {
+    /// Orbit angle about the up axis, degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub azimuth: f32,
+    /// Angle above the horizon, degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub elevation: f32,
+    /// Distance, as a factor of the distance that fits the model.
+    #[arg(long, default_value_t = 1.0)]
+    pub distance: f32,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 30.0)]
+    pub fov: f32,
+    /// Orthographic projection.
+    #[arg(long)]
+    pub ortho: bool,
+    /// World units spanning the image height (implies --ortho).
+    #[arg(long)]
+    pub ortho_height: Option<f32>,
+    /// The model's up axis: y or z.
+    #[arg(long, default_value = "y")]
+    pub up_axis: String,
+    /// Explicit eye position X,Y,Z (with --target and --up).
+    #[arg(long, allow_hyphen_values = true)]
+    pub eye: Option<String>,
+    /// Explicit target X,Y,Z.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Explicit up vector X,Y,Z.
+    #[arg(long, allow_hyphen_values = true)]
+    pub up: Option<String>,
+}
+
+/// `lightwarp curvature`.
+#[derive(Args, Debug)]
+pub struct CurvatureArgs {
+    /// OBJ mesh; without it, the built-in sculpture.
+    pub model: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long, default_value = "curvature.png")]
+    pub output: PathBuf,
+    /// Also write every buffer as float32 OpenEXR channels.
+    #[arg(long)]
+    pub raw: Option<PathBuf>,
+    /// Image size WxH.
+    #[arg(long, default_value = "800x600")]
+    pub size: String,
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    /// Face normals instead of smooth ones.
+    #[arg(long)]
+    pub flat: bool,
+    /// Mesh edges sharper than this (degrees) keep split normals, so they show as creases.
+    #[arg(long, default_value_t = 60.0)]
+    pub crease_angle: f32,
+    /// Feature scale: the diffusion's blur radius as a fraction of the image height.
+    #[arg(long, default_value_t = 0.005)]
+    pub scale: f32,
+    /// Diffusion iterations (overrides --scale).
+    #[arg(long)]
+    pub iterations: Option<u32>,
+    /// Greyscale importance map: white keeps fine detail, black gets the full --scale.
+    #[arg(long)]
+    pub importance: Option<PathBuf>,
+    /// Keep fine detail around X,Y (fractions of width and height, 0,0 top left).
+    #[arg(long)]
+    pub focus: Option<String>,
+    /// Radius of the focus, as a fraction of the image height.
+    #[arg(long, default_value_t = 0.25)]
+    pub focus_radius: f32,
+    /// transparent, white, black or #rrggbb.
+    #[arg(long, default_value = "transparent")]
+    pub background: String,
+    /// |H| (per image height) at about three quarters of the colour scale.
+    #[arg(long, default_value_t = 8.0)]
+    pub range: f32,
+    /// No black silhouettes and creases.
+    #[arg(long)]
+    pub no_lines: bool,
+    /// Run the analysis on the CPU twin instead of the GPU.
+    #[arg(long)]
+    pub cpu: bool,
+}
+
+/// `lightwarp bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Sizes to time, comma separated.
+    #[arg(long, default_value = "800x600,1920x1080")]
+    pub sizes: String,
+    /// Diffusion iterations.
+    #[arg(long, default_value_t = 20)]
+    pub iterations: u32,
+    /// Timed runs per size.
+    #[arg(long, default_value_t = 7)]
+    pub runs: usize,
+}
+
+/// Parses "WxH".
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let bad = || Error::Invalid(format!("--size '{s}': expected WIDTHxHEIGHT, e.g. 800x600"));
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok((w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?))
+}
+
+fn parse_floats<const N: usize>(name: &str, s: &str) -> Result<[f32; N]> {
+    let v: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))?;
+    v.try_into().map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))
+}
+
+impl CameraArgs {
+    /// The camera the options describe.
+    pub fn spec(&self) -> Result<CameraSpec> {
+        let up_axis = match self.up_axis.to_ascii_lowercase().as_str() {
+            "y" => UpAxis::Y,
+            "z" => UpAxis::Z,
+            other => return Err(Error::Invalid(format!("--up-axis '{other}': expected y or z"))),
+        };
+        let look_at = match (&self.eye, &self.target, &self.up) {
+            (None, None, None) => None,
+            (Some(e), t, u) => Some((
+                Vec3::from(parse_floats::<3>("eye", e)?),
+                t.as_deref().map(|t| parse_floats::<3>("target", t)).transpose()?.map(Vec3::from).unwrap_or(Vec3::ZERO),
+                u.as_deref().map(|u| parse_floats::<3>("up", u)).transpose()?.map(Vec3::from).unwrap_or(Vec3::Y),
+            )),
+            _ => return Err(Error::Invalid("--target and --up need --eye".into())),
+        };
+        Ok(CameraSpec {
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+            distance: self.distance,
+            fov_y: self.fov,
+            ortho: (self.ortho || self.ortho_height.is_some()).then_some(self.ortho_height),
+            up_axis,
+            look_at,
+        })
+    }
+}
+
+impl CurvatureArgs {
+    /// The job the options describe.
+    pub fn job(&self) -> Result<CurvatureJob> {
+        let importance = match (&self.importance, &self.focus) {
+            (Some(_), Some(_)) => return Err(Error::Invalid("--importance and --focus exclude each other".into())),
+            (Some(p), None) => Importance::Map(p.clone()),
+            (None, Some(f)) => Importance::Focus { center: Vec2::from(parse_floats::<2>("focus", f)?), radius: self.focus_radius },
+            (None, None) => Importance::Uniform,
+        };
+        if !(self.crease_angle >= 0.0 && self.crease_angle <= 180.0) {
+            return Err(Error::Invalid(format!("--crease-angle {} is out of range (0 to 180)", self.crease_angle)));
+        }
+        if !(self.range > 0.0 && self.range.is_finite()) {
+            return Err(Error::Invalid(format!("--range {} must be positive", self.range)));
+        }
+        Ok(CurvatureJob {
+            model: self.model.clone(),
+            normals: if self.flat { NormalMode::Flat } else { NormalMode::Auto { crease_angle: self.crease_angle } },
+            camera: self.camera.spec()?,
+            size: parse_size(&self.size)?,
+            analysis: AnalysisParams { scale: self.scale, iterations: self.iterations, importance, ..Default::default() },
+            device: if self.cpu { AnalysisDevice::Cpu } else { AnalysisDevice::Gpu },
+            style: CurvatureStyle { range: self.range, background: self.background.parse::<Background>()?, lines: !self.no_lines },
+            output: self.output.clone(),
+            raw: self.raw.clone(),
+        })
+    }
+}
+
+/// Parses the backend name.
+pub fn backend(s: &str) -> Result<BackendChoice> {
+    s.parse()
+}

@@ -1,0 +1,78 @@
+//! [`Engine`]: a device and every compiled pipeline, built once and reused for every frame
+//! (a batch or a turntable compiles no shader twice).
+
+use crate::analysis::{AnalysisParams, AnalysisPasses, Descriptor, StageTimes};
+use crate::error::{Error, Result};
+use crate::gbuffer::{GBufferPass, GpuGBuffer, GpuMesh};
+use crate::gpu::{BackendChoice, Gpu};
+use crate::scene::{Camera, Mesh, NormalMode};
+
+/// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
+pub const MAX_SIDE: u32 = 16384;
+
+/// A GPU device with the gbuffer and analysis pipelines.
+pub struct Engine {
+    /// The device.
+    pub gpu: Gpu,
+    gbuffer: GBufferPass,
+    analysis: AnalysisPasses,
+}
+
+impl Engine {
+    /// Opens a device and compiles the pipelines.
+    pub fn new(choice: BackendChoice) -> Result<Engine> {
+        Ok(Self::with_gpu(Gpu::new(choice)?))
+    }
+
+    /// Compiles the pipelines on an existing device.
+    pub fn with_gpu(gpu: Gpu) -> Engine {
+        let gbuffer = GBufferPass::new(&gpu);
+        let analysis = AnalysisPasses::new(&gpu);
+        Engine { gpu, gbuffer, analysis }
+    }
+
+    /// Checks an image size against the device's limits and lightwarp's memory budget.
+    pub fn check_size(&self, width: u32, height: u32) -> Result<()> {
+        let max = self.gpu.max_image_side().min(MAX_SIDE);
+        if width == 0 || height == 0 {
+            return Err(Error::Invalid(format!("--size {width}x{height}: both sides must be at least 1 pixel")));
+        }
+        if width > max || height > max {
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height} exceeds this adapter's largest image side ({max} pixels)"
+            )));
+        }
+        // Largest single buffer: the descriptor's 16-byte texels.
+        let bytes = width as u64 * height as u64 * 16;
+        let limit = self.gpu.device.limits().max_storage_buffer_binding_size as u64;
+        if bytes > limit {
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height} needs {} MiB buffers, more than this adapter allows ({} MiB)",
+                bytes >> 20,
+                limit >> 20
+            )));
+        }
+        Ok(())
+    }
+
+    /// Uploads a mesh for rendering.
+    pub fn upload_mesh(&self, mesh: &Mesh, normals: NormalMode) -> Result<GpuMesh> {
+        GpuMesh::upload(&self.gpu, mesh, normals)
+    }
+
+    /// Rasterizes the G-buffer.
+    pub fn gbuffer(&self, mesh: &GpuMesh, camera: &Camera) -> Result<GpuGBuffer> {
+        self.check_size(camera.width, camera.height)?;
+        Ok(self.gbuffer.render(&self.gpu, mesh, camera))
+    }
+
+    /// Runs the descriptor on a G-buffer, leaving it on the GPU.
+    pub fn analyse(&self, gb: &GpuGBuffer, params: &AnalysisParams, times: Option<&mut StageTimes>) -> Result<crate::analysis::GpuDescriptor> {
+        self.analysis.run(&self.gpu, gb, params, times)
+    }
+
+    /// Runs the descriptor and reads it back.
+    pub fn descriptor(&self, gb: &GpuGBuffer, params: &AnalysisParams) -> Result<Descriptor> {
+        self.analyse(gb, params, None)?.download(&self.gpu)
+    }
+}

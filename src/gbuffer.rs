@@ -1,0 +1,271 @@
+//! **gbuffer**: view-space unit normals, linear view depth and coverage for every pixel.
+//!
+//! On the GPU the G-buffer is an `Rgba32Uint` texture holding the bits of
+//! `(nx, ny, nz, depth)` as f32; depth 0 marks background. Image inputs (normal maps)
+//! produce the same texture through [`GpuGBuffer::upload`], without a rasterizer.
+//! Rows run downwards (row 0 is the top of the picture); vectors are in view space (y up).
+
+use crate::error::{Error, Result};
+use crate::gpu::{readback, Gpu};
+use crate::scene::{normals, Camera, Mesh, NormalMode};
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// Texture format of the G-buffer on the GPU.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+
+/// A G-buffer on the CPU: `(nx, ny, nz, depth)` per pixel, row 0 at the top.
+#[derive(Clone, Debug)]
+pub struct GBuffer {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// View-space unit normal and linear view depth (0 = background), row-major.
+    pub texels: Vec<[f32; 4]>,
+    /// World size of a pixel at depth `d` is `d * footprint.0 + footprint.1`.
+    pub footprint: (f32, f32),
+}
+
+impl GBuffer {
+    /// An empty (all background) G-buffer.
+    pub fn new(width: u32, height: u32, footprint: (f32, f32)) -> Self {
+        GBuffer { width, height, texels: vec![[0.0; 4]; (width * height) as usize], footprint }
+    }
+
+    /// Whether pixel `i` shows a surface.
+    pub fn covered(&self, i: usize) -> bool {
+        self.texels[i][3] > 0.0
+    }
+}
+
+/// A G-buffer on the GPU.
+pub struct GpuGBuffer {
+    /// The `Rgba32Uint` texture.
+    pub texture: wgpu::Texture,
+    /// See [`GBuffer::footprint`].
+    pub footprint: (f32, f32),
+}
+
+impl GpuGBuffer {
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.texture.width()
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.texture.height()
+    }
+
+    fn create(gpu: &Gpu, width: u32, height: u32, footprint: (f32, f32)) -> Self {
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        GpuGBuffer { texture, footprint }
+    }
+
+    /// Uploads a CPU G-buffer (synthetic inputs, normal maps).
+    pub fn upload(gpu: &Gpu, gb: &GBuffer) -> Self {
+        let out = Self::create(gpu, gb.width, gb.height, gb.footprint);
+        gpu.queue.write_texture(
+            out.texture.as_image_copy(),
+            bytemuck::cast_slice(&gb.texels),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(gb.width * 16), rows_per_image: None },
+            out.texture.size(),
+        );
+        out
+    }
+
+    /// Reads the G-buffer back.
+    pub fn download(&self, gpu: &Gpu) -> Result<GBuffer> {
+        let bytes = readback::read_texture(gpu, &self.texture, 16)?;
+        Ok(GBuffer {
+            width: self.width(),
+            height: self.height(),
+            texels: bytemuck::pod_collect_to_vec(&bytes),
+            footprint: self.footprint,
+        })
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct CameraUniform {
+    view: [[f32; 4]; 4],
+    proj: [[f32; 4]; 4],
+}
+
+/// A mesh uploaded for rasterization: one vertex per face corner (normals may be split).
+pub struct GpuMesh {
+    vertices: wgpu::Buffer,
+    count: u32,
+}
+
+impl GpuMesh {
+    /// Uploads `mesh` with normals made by `mode`.
+    pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode) -> Result<Self> {
+        let corner_n = normals::corner_normals(mesh, mode);
+        let vertices: Vec<Vertex> = mesh
+            .faces
+            .iter()
+            .flatten()
+            .zip(&corner_n)
+            .map(|(&i, n)| Vertex { position: mesh.positions[i as usize].to_array(), normal: n.to_array() })
+            .collect();
+        let bytes = (vertices.len() * std::mem::size_of::<Vertex>()) as u64;
+        if bytes > gpu.device.limits().max_buffer_size {
+            return Err(Error::Invalid(format!("the mesh is too large for this GPU ({} triangles)", mesh.faces.len())));
+        }
+        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.gbuffer.vertices"),
+            contents: bytemuck::cast_slice(&vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        Ok(GpuMesh { vertices: buffer, count: vertices.len() as u32 })
+    }
+}
+
+/// The compiled gbuffer render pipeline; build once per device, reuse for every frame.
+pub struct GBufferPass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl GBufferPass {
+    /// Compiles the pipeline.
+    pub fn new(gpu: &Gpu) -> Self {
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../shaders/gbuffer.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        GBufferPass { pipeline, layout }
+    }
+
+    /// Rasterizes `mesh` as seen by `camera`.
+    pub fn render(&self, gpu: &Gpu, mesh: &GpuMesh, camera: &Camera) -> GpuGBuffer {
+        let device = &gpu.device;
+        let out = GpuGBuffer::create(gpu, camera.width, camera.height, camera.pixel_footprint());
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("lightwarp.gbuffer.depth"),
+            size: out.texture.size(),
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let uniform = CameraUniform { view: camera.view.to_cols_array_2d(), proj: camera.proj().to_cols_array_2d() };
+        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.gbuffer.camera"),
+            contents: bytemuck::bytes_of(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() }],
+        });
+        let color_view = out.texture.create_view(&Default::default());
+        let depth_view = depth.create_view(&Default::default());
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("lightwarp.gbuffer"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.draw(0..mesh.count, 0..1);
+        }
+        gpu.queue.submit([enc.finish()]);
+        out
+    }
+}

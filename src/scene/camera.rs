@@ -1,0 +1,175 @@
+//! Cameras: auto-framing on the bounding sphere, orbit angles about the model's up axis,
+//! perspective or orthographic projection. View space is right-handed, y up, looking down -z.
+
+use crate::error::{Error, Result};
+use glam::camera::rh::{proj::directx, view::look_at_mat4};
+use glam::{Mat4, Vec3};
+
+/// Which model axis points up.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum UpAxis {
+    /// +Y up (OBJ's usual convention).
+    #[default]
+    Y,
+    /// +Z up (CAD and Blender).
+    Z,
+}
+
+/// Projection of a framed camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Perspective with a vertical field of view in degrees.
+    Perspective {
+        /// Vertical field of view, degrees.
+        fov_y: f32,
+    },
+    /// Orthographic; `height` world units span the image height.
+    Ortho {
+        /// World units across the image height.
+        height: f32,
+    },
+}
+
+/// What the user asks of the camera; [`CameraSpec::frame`] turns it into a [`Camera`].
+#[derive(Clone, Debug)]
+pub struct CameraSpec {
+    /// Orbit angle about the up axis, degrees (0 looks at the model's front).
+    pub azimuth: f32,
+    /// Angle above the horizontal plane, degrees.
+    pub elevation: f32,
+    /// Distance as a factor of the distance that just fits the bounding sphere.
+    pub distance: f32,
+    /// Vertical field of view in degrees (perspective).
+    pub fov_y: f32,
+    /// Orthographic projection; `Some(None)` fits the bounding sphere.
+    pub ortho: Option<Option<f32>>,
+    /// Model up axis.
+    pub up_axis: UpAxis,
+    /// Explicit eye, target and up; overrides the orbit.
+    pub look_at: Option<(Vec3, Vec3, Vec3)>,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        CameraSpec {
+            azimuth: 0.0,
+            elevation: 0.0,
+            distance: 1.0,
+            fov_y: 30.0,
+            ortho: None,
+            up_axis: UpAxis::Y,
+            look_at: None,
+        }
+    }
+}
+
+/// A camera ready to render: view transform, projection, clip range and image size.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    /// World to view.
+    pub view: Mat4,
+    /// Projection kind.
+    pub projection: Projection,
+    /// Near clip distance.
+    pub near: f32,
+    /// Far clip distance.
+    pub far: f32,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// View to clip (wgpu: z in [0, 1]).
+    pub fn proj(&self) -> Mat4 {
+        let aspect = self.width as f32 / self.height as f32;
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                directx::perspective(fov_y.to_radians(), aspect, self.near, self.far)
+            }
+            Projection::Ortho { height } => {
+                let (hh, hw) = (height * 0.5, height * 0.5 * aspect);
+                directx::orthographic(-hw, hw, -hh, hh, self.near, self.far)
+            }
+        }
+    }
+
+    /// Size of one pixel in world units at view depth `d` is `d * k.0 + k.1`.
+    pub fn pixel_footprint(&self) -> (f32, f32) {
+        let h = self.height as f32;
+        match self.projection {
+            Projection::Perspective { fov_y } => (2.0 * (fov_y.to_radians() * 0.5).tan() / h, 0.0),
+            Projection::Ortho { height } => (0.0, height / h),
+        }
+    }
+}
+
+impl CameraSpec {
+    /// Frames a bounding sphere (`center`, `radius`) into an image of `width` x `height`.
+    pub fn frame(&self, center: Vec3, radius: f32, width: u32, height: u32) -> Result<Camera> {
+        self.check()?;
+        let aspect = width as f32 / height as f32;
+        let (eye, target, up) = match self.look_at {
+            Some(v) => v,
+            None => {
+                let fit = fit_distance(self.fov_y, aspect, radius);
+                let dist = if self.ortho.is_some() { 3.0 * radius } else { fit * self.distance };
+                let (dir, up) = self.orbit();
+                (center + dir * dist, center, up)
+            }
+        };
+        let forward = target - eye;
+        if forward.length_squared() == 0.0 || forward.cross(up).length_squared() < 1e-12 {
+            return Err(Error::Invalid("camera: the eye equals the target, or up is parallel to the view direction".into()));
+        }
+        let view = look_at_mat4(eye, target, up);
+        // Clip range from the sphere, so nothing of the model is cut.
+        let d = (view.transform_point3(center).z * -1.0).max(0.0);
+        let far = d + radius * 1.05 + 1e-3;
+        let near = (d - radius * 1.05).max(far * 1e-4);
+        let projection = match self.ortho {
+            None => Projection::Perspective { fov_y: self.fov_y },
+            Some(h) => Projection::Ortho {
+                height: h.unwrap_or(2.0 * radius * 1.08 * self.distance * (1.0f32).max(1.0 / aspect)),
+            },
+        };
+        Ok(Camera { view, projection, near, far, width, height })
+    }
+
+    fn check(&self) -> Result<()> {
+        let ok = |v: f32| v.is_finite();
+        if !(self.fov_y > 0.5 && self.fov_y < 170.0) {
+            return Err(Error::Invalid(format!("--fov {} is out of range (0.5 to 170 degrees)", self.fov_y)));
+        }
+        if !(self.distance > 0.0 && ok(self.distance)) {
+            return Err(Error::Invalid(format!("--distance {} must be a positive factor", self.distance)));
+        }
+        if let Some(Some(h)) = self.ortho {
+            if !(h > 0.0 && ok(h)) {
+                return Err(Error::Invalid(format!("--ortho-height {h} must be positive")));
+            }
+        }
+        if !ok(self.azimuth) || !ok(self.elevation) {
+            return Err(Error::Invalid("--azimuth and --elevation must be finite".into()));
+        }
+        Ok(())
+    }
+
+    /// Unit direction from the target to the eye, and the up vector, in model space.
+    fn orbit(&self) -> (Vec3, Vec3) {
+        let (az, el) = (self.azimuth.to_radians(), self.elevation.clamp(-89.9, 89.9).to_radians());
+        let (h, vert) = (el.cos(), el.sin());
+        match self.up_axis {
+            UpAxis::Y => (Vec3::new(az.sin() * h, vert, az.cos() * h), Vec3::Y),
+            UpAxis::Z => (Vec3::new(az.sin() * h, -az.cos() * h, vert), Vec3::Z),
+        }
+    }
+}
+
+/// Distance at which a sphere of `radius` just fits both image axes.
+fn fit_distance(fov_y: f32, aspect: f32, radius: f32) -> f32 {
+    let half_y = (fov_y.to_radians() * 0.5).tan();
+    let half_min = half_y.min(half_y * aspect);
+    radius * (1.0 + half_min * half_min).sqrt() / half_min * 1.04
+}

@@ -1,0 +1,134 @@
+//! Triangle meshes and the OBJ loader.
+
+use crate::error::{Error, Result};
+use glam::Vec3;
+use std::path::Path;
+
+/// An indexed triangle mesh. Positions are in model units; faces index into `positions`.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles, counter-clockwise when seen from outside.
+    pub faces: Vec<[u32; 3]>,
+    /// Optional per-vertex normals from the file (same indexing as `positions`).
+    pub normals: Option<Vec<Vec3>>,
+}
+
+/// Axis-aligned bounds and the bounding sphere used for auto-framing.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+impl Bounds {
+    /// Centre of the box.
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+}
+
+impl Mesh {
+    /// Loads a Wavefront OBJ: triangulated, all objects merged into one mesh.
+    pub fn load_obj(path: &Path) -> Result<Mesh> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::parse_obj(&bytes, path)
+    }
+
+    /// Parses OBJ text; `path` only names the source in errors.
+    pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Mesh> {
+        if std::str::from_utf8(bytes).is_err() {
+            return Err(Error::input(path, "not a text OBJ file (invalid UTF-8)"));
+        }
+        let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+        let mut reader = std::io::BufReader::new(bytes);
+        // Materials are not needed by the descriptor: ignore MTL references.
+        let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default()))
+            .map_err(|e| Error::input(path, format!("malformed OBJ: {e}")))?;
+        let mut mesh = Mesh::default();
+        let mut normals = Vec::new();
+        let mut all_have_normals = true;
+        for model in &models {
+            let m = &model.mesh;
+            let base = mesh.positions.len() as u32;
+            mesh.positions
+                .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+            let count = m.positions.len() / 3;
+            if m.normals.len() == m.positions.len() && count > 0 {
+                normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
+            } else {
+                all_have_normals &= count == 0;
+                normals.resize(mesh.positions.len(), Vec3::ZERO);
+            }
+            for f in m.indices.chunks_exact(3) {
+                mesh.faces.push([base + f[0], base + f[1], base + f[2]]);
+            }
+        }
+        if all_have_normals && !mesh.positions.is_empty() {
+            mesh.normals = Some(normals);
+        }
+        mesh.validate(path)?;
+        Ok(mesh)
+    }
+
+    /// Checks what the renderer relies on: finite coordinates, in-range indices and at
+    /// least one face with a non-zero area. Degenerate faces are dropped.
+    pub fn validate(&mut self, path: &Path) -> Result<()> {
+        if self.faces.is_empty() {
+            return Err(Error::input(path, "the mesh has no faces"));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::input(path, format!("vertex {} has a NaN or infinite coordinate", i + 1)));
+        }
+        let n = self.positions.len() as u32;
+        if let Some(f) = self.faces.iter().find(|f| f.iter().any(|&i| i >= n)) {
+            return Err(Error::input(path, format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1)));
+        }
+        let positions = &self.positions;
+        self.faces.retain(|f| face_normal(positions, f).length_squared() > 0.0);
+        if self.faces.is_empty() {
+            return Err(Error::input(path, "every face is degenerate (zero area)"));
+        }
+        if let Some(nrm) = &self.normals {
+            if nrm.iter().any(|v| !v.is_finite() || v.length_squared() == 0.0) {
+                self.normals = None; // unusable file normals: recompute them
+            }
+        }
+        Ok(())
+    }
+
+    /// Bounding box of the referenced vertices.
+    pub fn bounds(&self) -> Bounds {
+        let mut min = Vec3::splat(f32::INFINITY);
+        let mut max = Vec3::splat(f32::NEG_INFINITY);
+        for f in &self.faces {
+            for &i in f {
+                let p = self.positions[i as usize];
+                min = min.min(p);
+                max = max.max(p);
+            }
+        }
+        Bounds { min, max }
+    }
+
+    /// Bounding sphere (box centre, farthest vertex).
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        let c = self.bounds().center();
+        let r = self.positions.iter().map(|p| p.distance(c)).fold(0.0f32, f32::max);
+        (c, r.max(f32::MIN_POSITIVE))
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.faces.len()
+    }
+}
+
+/// Area-weighted (unnormalised, twice the area) normal of a face.
+pub fn face_normal(positions: &[Vec3], f: &[u32; 3]) -> Vec3 {
+    let [a, b, c] = f.map(|i| positions[i as usize]);
+    (b - a).cross(c - a)
+}

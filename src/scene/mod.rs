@@ -1,0 +1,10 @@
+//! The scene: a triangle mesh with per-corner normals and the camera that looks at it.
+
+pub mod camera;
+pub mod mesh;
+pub mod normals;
+pub mod procedural;
+
+pub use camera::{Camera, CameraSpec, Projection, UpAxis};
+pub use mesh::Mesh;
+pub use normals::NormalMode;

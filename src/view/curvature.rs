@@ -1,0 +1,96 @@
+//! The curvature view (Section 4.2, Figure 6): mean curvature H on a diverging map, warm
+//! for concave (H > 0), cold for convex (H < 0), neutral where flat; silhouettes and
+//! creases black by max(ws, wc).
+
+use crate::analysis::Descriptor;
+use crate::gbuffer::GBuffer;
+use image::RgbaImage;
+
+/// What lies behind the object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Background {
+    /// Alpha 0.
+    Transparent,
+    /// An opaque sRGB colour.
+    Color([u8; 3]),
+}
+
+impl std::str::FromStr for Background {
+    type Err = crate::Error;
+    fn from_str(s: &str) -> crate::Result<Self> {
+        let bad = || crate::Error::Invalid(format!("--background '{s}': expected transparent, white, black or #rrggbb"));
+        match s.to_ascii_lowercase().as_str() {
+            "transparent" | "none" => Ok(Background::Transparent),
+            "white" => Ok(Background::Color([255; 3])),
+            "black" => Ok(Background::Color([0; 3])),
+            hex if hex.len() == 7 && hex.starts_with('#') => {
+                let c = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).map_err(|_| bad());
+                Ok(Background::Color([c(1)?, c(3)?, c(5)?]))
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+/// Settings of the curvature view.
+#[derive(Clone, Copy, Debug)]
+pub struct CurvatureStyle {
+    /// |H| (per image height) that reaches about 76% of the colour scale (tanh(1)).
+    pub range: f32,
+    /// Background.
+    pub background: Background,
+    /// Draw silhouettes and creases in black.
+    pub lines: bool,
+}
+
+impl Default for CurvatureStyle {
+    fn default() -> Self {
+        CurvatureStyle { range: 8.0, background: Background::Transparent, lines: true }
+    }
+}
+
+/// Diverging map stops in linear RGB, from convex (t = -1) to concave (t = +1): deep blue,
+/// light blue, neutral grey, orange, deep red.
+const STOPS: [[f32; 3]; 5] = [
+    [0.02, 0.08, 0.45],
+    [0.30, 0.55, 0.90],
+    [0.80, 0.80, 0.78],
+    [0.95, 0.45, 0.10],
+    [0.55, 0.04, 0.02],
+];
+
+/// Colour (linear RGB) for t in [-1, 1].
+pub fn diverging(t: f32) -> [f32; 3] {
+    let x = (t.clamp(-1.0, 1.0) + 1.0) * 0.5 * (STOPS.len() - 1) as f32;
+    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - k as f32;
+    std::array::from_fn(|c| STOPS[k][c] * (1.0 - f) + STOPS[k + 1][c] * f)
+}
+
+/// Linear to sRGB, 8 bits.
+pub fn to_srgb8(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.0031308 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Renders the curvature view. `gb` gives coverage.
+pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle) -> RgbaImage {
+    let mut img = RgbaImage::new(desc.width, desc.height);
+    for (i, px) in img.pixels_mut().enumerate() {
+        if !gb.covered(i) {
+            px.0 = match style.background {
+                Background::Transparent => [0; 4],
+                Background::Color([r, g, b]) => [r, g, b, 255],
+            };
+            continue;
+        }
+        let mut c = diverging((desc.mean(i) / style.range).tanh());
+        if style.lines {
+            let ink = 1.0 - desc.ws(i).max(desc.wc(i));
+            c = c.map(|v| v * ink);
+        }
+        px.0 = [to_srgb8(c[0]), to_srgb8(c[1]), to_srgb8(c[2]), 255];
+    }
+    img
+}
