@@ -28,11 +28,14 @@ fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> 
 }
 
 @fragment
-fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<u32> {
-    // Two-sided: the inside of an open mesh faces the camera too.
+fn fs_main(in: VsOut) -> @location(0) vec4<u32> {
+    // Two-sided, and blind to the mesh's winding (OBJ files often have it inverted or mixed):
+    // the triangle's own plane, from screen derivatives, faces the camera wherever it is
+    // visible, and the shading normal is turned to the same side.
+    let to_camera = select(vec3<f32>(0.0, 0.0, 1.0), -in.pos, cam.proj[2][3] != 0.0);
+    var plane = cross(dpdx(in.pos), dpdy(in.pos));
+    plane = select(plane, -plane, dot(plane, to_camera) < 0.0);
     var n = normalize(in.normal);
-    if (!front) {
-        n = -n;
-    }
+    n = select(n, -n, dot(n, plane) < 0.0);
     return bitcast<vec4<u32>>(vec4<f32>(n, -in.pos.z));
 }

@@ -120,4 +120,3 @@ fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Result<Vec<(&'sta
     let t_hess = t.elapsed();
     Ok(vec![("analysis.edges", t_edges), ("analysis.diffusion", t_diff), ("analysis.hessian", t_hess)])
 }
-

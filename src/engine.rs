@@ -35,7 +35,9 @@ impl Engine {
     pub fn check_size(&self, width: u32, height: u32) -> Result<()> {
         let max = self.gpu.max_image_side().min(MAX_SIDE);
         if width == 0 || height == 0 {
-            return Err(Error::Invalid(format!("--size {width}x{height}: both sides must be at least 1 pixel")));
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height}: both sides must be at least 1 pixel"
+            )));
         }
         if width > max || height > max {
             return Err(Error::Invalid(format!(
@@ -67,7 +69,12 @@ impl Engine {
     }
 
     /// Runs the descriptor on a G-buffer, leaving it on the GPU.
-    pub fn analyse(&self, gb: &GpuGBuffer, params: &AnalysisParams, times: Option<&mut StageTimes>) -> Result<crate::analysis::GpuDescriptor> {
+    pub fn analyse(
+        &self,
+        gb: &GpuGBuffer,
+        params: &AnalysisParams,
+        times: Option<&mut StageTimes>,
+    ) -> Result<crate::analysis::GpuDescriptor> {
         self.analysis.run(&self.gpu, gb, params, times)
     }
 

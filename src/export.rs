@@ -39,7 +39,10 @@ pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
 
 /// Named float32 channels, each `width * height` values, row 0 at the top.
 pub fn write_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec<f32>)>) -> Result<()> {
-    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec, WritableImage};
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
+        WritableImage,
+    };
     let list: Vec<AnyChannel<FlatSamples>> =
         channels.into_iter().map(|(name, v)| AnyChannel::new(name, FlatSamples::F32(v))).collect();
     let layer = Layer::new(

@@ -33,6 +33,27 @@ impl GBuffer {
         GBuffer { width, height, texels: vec![[0.0; 4]; (width * height) as usize], footprint }
     }
 
+    /// A G-buffer from a function of the pixel centre in view-plane pixel units: origin at
+    /// the image centre, x right, y *up*. `f` returns the view-space normal and depth, or
+    /// `None` for background. This is where rows (down) meet view space (up).
+    pub fn from_fn(
+        width: u32,
+        height: u32,
+        footprint: (f32, f32),
+        f: impl Fn(glam::Vec2) -> Option<(glam::Vec3, f32)>,
+    ) -> Self {
+        let mut gb = Self::new(width, height, footprint);
+        for (i, t) in gb.texels.iter_mut().enumerate() {
+            let (col, row) = ((i as u32 % width) as f32, (i as u32 / width) as f32);
+            let p = glam::Vec2::new(col + 0.5 - width as f32 * 0.5, height as f32 * 0.5 - row - 0.5);
+            if let Some((n, d)) = f(p) {
+                let n = n.normalize();
+                *t = [n.x, n.y, n.z, d];
+            }
+        }
+        gb
+    }
+
     /// Whether pixel `i` shows a surface.
     pub fn covered(&self, i: usize) -> bool {
         self.texels[i][3] > 0.0
@@ -81,7 +102,11 @@ impl GpuGBuffer {
         gpu.queue.write_texture(
             out.texture.as_image_copy(),
             bytemuck::cast_slice(&gb.texels),
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(gb.width * 16), rows_per_image: None },
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(gb.width * 16),
+                rows_per_image: None,
+            },
             out.texture.size(),
         );
         out
@@ -132,7 +157,10 @@ impl GpuMesh {
             .collect();
         let bytes = (vertices.len() * std::mem::size_of::<Vertex>()) as u64;
         if bytes > gpu.device.limits().max_buffer_size {
-            return Err(Error::Invalid(format!("the mesh is too large for this GPU ({} triangles)", mesh.faces.len())));
+            return Err(Error::Invalid(format!(
+                "the mesh is too large for this GPU ({} triangles)",
+                mesh.faces.len()
+            )));
         }
         let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lightwarp.gbuffer.vertices"),
@@ -161,7 +189,7 @@ impl GBufferPass {
             label: Some("lightwarp.gbuffer"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
@@ -228,7 +256,8 @@ impl GBufferPass {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
-        let uniform = CameraUniform { view: camera.view.to_cols_array_2d(), proj: camera.proj().to_cols_array_2d() };
+        let uniform =
+            CameraUniform { view: camera.view.to_cols_array_2d(), proj: camera.proj().to_cols_array_2d() };
         let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lightwarp.gbuffer.camera"),
             contents: bytemuck::bytes_of(&uniform),
@@ -249,11 +278,17 @@ impl GBufferPass {
                     view: &color_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,

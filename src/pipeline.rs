@@ -3,13 +3,18 @@
 use crate::analysis::{cpu, AnalysisParams, Descriptor};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::scene::{procedural, CameraSpec, Mesh, NormalMode};
+use crate::scene::{CameraSpec, Mesh, NormalMode};
 use crate::view::{curvature, CurvatureStyle};
 use crate::{export, GBuffer};
 use std::path::{Path, PathBuf};
 
-/// Triangles per cube-face edge of the built-in model (12 n² ≈ 49k triangles).
-pub const DEFAULT_MODEL_DETAIL: u32 = 64;
+/// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
+pub const DEFAULT_MODEL: &str = include_str!("../assets/bunny.obj");
+
+/// The built-in model as a mesh.
+pub fn default_model() -> Result<Mesh> {
+    Mesh::parse_obj(DEFAULT_MODEL.as_bytes(), Path::new("<built-in bunny>"))
+}
 
 /// Where the analysis runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -24,7 +29,7 @@ pub enum AnalysisDevice {
 /// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
 #[derive(Clone, Debug)]
 pub struct CurvatureJob {
-    /// OBJ file; `None` renders the built-in sculpture.
+    /// OBJ file; `None` renders the built-in bunny.
     pub model: Option<PathBuf>,
     /// How normals are made.
     pub normals: NormalMode,
@@ -46,6 +51,9 @@ pub struct CurvatureJob {
 
 /// Loads a mesh by extension.
 pub fn load_mesh(path: &Path) -> Result<Mesh> {
+    if path.is_dir() {
+        return Err(Error::input(path, "is a directory, not a mesh file"));
+    }
     match extension(path).as_str() {
         "obj" => Mesh::load_obj(path),
         other => Err(Error::input(path, format!("unsupported mesh format '.{other}' (expected .obj)"))),
@@ -85,7 +93,7 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<(GBuffer, Descri
     engine.check_size(w, h)?;
     let mesh = match &job.model {
         Some(path) => load_mesh(path)?,
-        None => procedural::sculpture(DEFAULT_MODEL_DETAIL),
+        None => default_model()?,
     };
     let (center, radius) = mesh.bounding_sphere();
     let camera = job.camera.frame(center, radius, w, h)?;

@@ -56,7 +56,8 @@ pub fn edges(gb: &GBuffer, u: &Uniforms, importance: Option<&[f32]>) -> (Vec<[f3
             let i = (y * w + x) as usize;
             let scale = importance.map_or(1.0, |imp| 1.0 - imp[i].clamp(0.0, 1.0));
             let nz = t[2].max(u.nz_min);
-            *o = ([ws, wc, 1.0 - ws.max(wc), (u.iterations as f32 * scale).round()], [-t[0] / nz, -t[1] / nz]);
+            *o =
+                ([ws, wc, 1.0 - ws.max(wc), (u.iterations as f32 * scale).round()], [-t[0] / nz, -t[1] / nz]);
         }
     });
     out.into_iter().unzip()

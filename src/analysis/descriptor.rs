@@ -84,7 +84,12 @@ fn uniform(binding: u32, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn pipeline(gpu: &Gpu, name: &str, source: &str, layouts: &[&wgpu::BindGroupLayout]) -> wgpu::ComputePipeline {
+fn pipeline(
+    gpu: &Gpu,
+    name: &str,
+    source: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+) -> wgpu::ComputePipeline {
     let label = format!("lightwarp.analysis.{name}");
     let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&label),
@@ -113,7 +118,11 @@ fn layout(gpu: &Gpu, name: &str, entries: &[wgpu::BindGroupLayoutEntry]) -> wgpu
     })
 }
 
-fn bind(gpu: &Gpu, layout: &wgpu::BindGroupLayout, resources: &[wgpu::BindingResource<'_>]) -> wgpu::BindGroup {
+fn bind(
+    gpu: &Gpu,
+    layout: &wgpu::BindGroupLayout,
+    resources: &[wgpu::BindingResource<'_>],
+) -> wgpu::BindGroup {
     let entries: Vec<wgpu::BindGroupEntry> = resources
         .iter()
         .enumerate()
@@ -135,13 +144,22 @@ impl AnalysisPasses {
             },
             count: None,
         };
-        let edges_layout =
-            layout(gpu, "edges", &[uniform(0, false), texture, storage(2, true), storage(3, false), storage(4, false)]);
-        let diffusion_layout =
-            layout(gpu, "diffusion", &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)]);
+        let edges_layout = layout(
+            gpu,
+            "edges",
+            &[uniform(0, false), texture, storage(2, true), storage(3, false), storage(4, false)],
+        );
+        let diffusion_layout = layout(
+            gpu,
+            "diffusion",
+            &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)],
+        );
         let step_layout = layout(gpu, "diffusion.step", &[uniform(0, true)]);
-        let hessian_layout =
-            layout(gpu, "hessian", &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)]);
+        let hessian_layout = layout(
+            gpu,
+            "hessian",
+            &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)],
+        );
         AnalysisPasses {
             edges: pipeline(gpu, "edges", include_str!("../../shaders/edges.wgsl"), &[&edges_layout]),
             diffusion: pipeline(
@@ -173,9 +191,14 @@ impl AnalysisPasses {
         let u = params.uniforms(w, h, gb.footprint, importance.is_some());
         let device = &gpu.device;
         let init = |label: &str, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
         };
-        let params_buf = init("lightwarp.analysis.params", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM);
+        let params_buf =
+            init("lightwarp.analysis.params", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM);
         let imp_buf = init(
             "lightwarp.analysis.importance",
             bytemuck::cast_slice(importance.as_deref().unwrap_or(&[0.0])),
@@ -252,22 +275,23 @@ impl AnalysisPasses {
         let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
 
         let mut enc = device.create_command_encoder(&Default::default());
-        let mut stage = |enc: &mut wgpu::CommandEncoder, name: &'static str, record: &dyn Fn(&mut wgpu::ComputePass)| {
-            let start = Instant::now();
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(name),
-                    timestamp_writes: None,
-                });
-                record(&mut pass);
-            }
-            if let Some(t) = times.as_deref_mut() {
-                let done = std::mem::replace(enc, device.create_command_encoder(&Default::default()));
-                gpu.queue.submit([done.finish()]);
-                gpu.wait();
-                t.stages.push((name, start.elapsed()));
-            }
-        };
+        let mut stage =
+            |enc: &mut wgpu::CommandEncoder, name: &'static str, record: &dyn Fn(&mut wgpu::ComputePass)| {
+                let start = Instant::now();
+                {
+                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some(name),
+                        timestamp_writes: None,
+                    });
+                    record(&mut pass);
+                }
+                if let Some(t) = times.as_deref_mut() {
+                    let done = std::mem::replace(enc, device.create_command_encoder(&Default::default()));
+                    gpu.queue.submit([done.finish()]);
+                    gpu.wait();
+                    t.stages.push((name, start.elapsed()));
+                }
+            };
         stage(&mut enc, "lightwarp.analysis.edges", &|pass| {
             pass.set_pipeline(&self.edges);
             pass.set_bind_group(0, &edges_bind, &[]);
@@ -287,6 +311,12 @@ impl AnalysisPasses {
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         gpu.queue.submit([enc.finish()]);
-        Ok(GpuDescriptor { width: w, height: h, edges, g: g.into_iter().nth(final_g).expect("two buffers"), curv })
+        Ok(GpuDescriptor {
+            width: w,
+            height: h,
+            edges,
+            g: g.into_iter().nth(final_g).expect("two buffers"),
+            curv,
+        })
     }
 }

@@ -96,7 +96,10 @@ impl AnalysisParams {
     /// Checks ranges; the message names the option.
     pub fn check(&self) -> Result<()> {
         if !(self.scale >= 0.0 && self.scale <= 0.1) {
-            return Err(Error::Invalid(format!("--scale {} is out of range (0 to 0.1 of the image height)", self.scale)));
+            return Err(Error::Invalid(format!(
+                "--scale {} is out of range (0 to 0.1 of the image height)",
+                self.scale
+            )));
         }
         if let Some(n) = self.iterations {
             if n > 10_000 {
@@ -163,7 +166,8 @@ fn load_importance(path: &Path, width: u32, height: u32) -> Result<Vec<f32>> {
         .map_err(|e| Error::io(path, e))?
         .decode()
         .map_err(|e| Error::input(path, format!("not a readable importance image: {e}")))?;
-    let grey = image::imageops::resize(&img.to_luma32f(), width, height, image::imageops::FilterType::Triangle);
+    let grey =
+        image::imageops::resize(&img.to_luma32f(), width, height, image::imageops::FilterType::Triangle);
     Ok(grey.into_raw().into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
 }
 

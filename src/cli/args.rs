@@ -32,7 +32,7 @@ pub enum Command {
     /// Warm hues are concave, cold hues convex; silhouettes and creases are black.
     ///
     /// Examples:
-    ///   lightwarp curvature                          (the built-in sculpture)
+    ///   lightwarp curvature                          (the built-in bunny)
     ///   lightwarp curvature bunny.obj -o bunny.png --raw bunny.exr
     ///   lightwarp curvature cow.obj --azimuth 60 --elevation 20 --scale 0.01
     ///   lightwarp curvature face.obj --focus 0.5,0.6 --focus-radius 0.2
@@ -82,7 +82,7 @@ pub struct CameraArgs {
 /// `lightwarp curvature`.
 #[derive(Args, Debug)]
 pub struct CurvatureArgs {
-    /// OBJ mesh; without it, the built-in sculpture.
+    /// OBJ mesh; without it, the built-in Stanford bunny.
     pub model: Option<PathBuf>,
     /// Output PNG.
     #[arg(short, long, default_value = "curvature.png")]
@@ -152,7 +152,10 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
 }
 
 fn parse_floats<const N: usize>(name: &str, s: &str) -> Result<[f32; N]> {
-    let v: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<std::result::Result<_, _>>()
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<std::result::Result<_, _>>()
         .map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))?;
     v.try_into().map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))
 }
@@ -169,8 +172,16 @@ impl CameraArgs {
             (None, None, None) => None,
             (Some(e), t, u) => Some((
                 Vec3::from(parse_floats::<3>("eye", e)?),
-                t.as_deref().map(|t| parse_floats::<3>("target", t)).transpose()?.map(Vec3::from).unwrap_or(Vec3::ZERO),
-                u.as_deref().map(|u| parse_floats::<3>("up", u)).transpose()?.map(Vec3::from).unwrap_or(Vec3::Y),
+                t.as_deref()
+                    .map(|t| parse_floats::<3>("target", t))
+                    .transpose()?
+                    .map(Vec3::from)
+                    .unwrap_or(Vec3::ZERO),
+                u.as_deref()
+                    .map(|u| parse_floats::<3>("up", u))
+                    .transpose()?
+                    .map(Vec3::from)
+                    .unwrap_or(Vec3::Y),
             )),
             _ => return Err(Error::Invalid("--target and --up need --eye".into())),
         };
@@ -190,25 +201,46 @@ impl CurvatureArgs {
     /// The job the options describe.
     pub fn job(&self) -> Result<CurvatureJob> {
         let importance = match (&self.importance, &self.focus) {
-            (Some(_), Some(_)) => return Err(Error::Invalid("--importance and --focus exclude each other".into())),
+            (Some(_), Some(_)) => {
+                return Err(Error::Invalid("--importance and --focus exclude each other".into()))
+            }
             (Some(p), None) => Importance::Map(p.clone()),
-            (None, Some(f)) => Importance::Focus { center: Vec2::from(parse_floats::<2>("focus", f)?), radius: self.focus_radius },
+            (None, Some(f)) => Importance::Focus {
+                center: Vec2::from(parse_floats::<2>("focus", f)?),
+                radius: self.focus_radius,
+            },
             (None, None) => Importance::Uniform,
         };
         if !(self.crease_angle >= 0.0 && self.crease_angle <= 180.0) {
-            return Err(Error::Invalid(format!("--crease-angle {} is out of range (0 to 180)", self.crease_angle)));
+            return Err(Error::Invalid(format!(
+                "--crease-angle {} is out of range (0 to 180)",
+                self.crease_angle
+            )));
         }
         if !(self.range > 0.0 && self.range.is_finite()) {
             return Err(Error::Invalid(format!("--range {} must be positive", self.range)));
         }
         Ok(CurvatureJob {
             model: self.model.clone(),
-            normals: if self.flat { NormalMode::Flat } else { NormalMode::Auto { crease_angle: self.crease_angle } },
+            normals: if self.flat {
+                NormalMode::Flat
+            } else {
+                NormalMode::Auto { crease_angle: self.crease_angle }
+            },
             camera: self.camera.spec()?,
             size: parse_size(&self.size)?,
-            analysis: AnalysisParams { scale: self.scale, iterations: self.iterations, importance, ..Default::default() },
+            analysis: AnalysisParams {
+                scale: self.scale,
+                iterations: self.iterations,
+                importance,
+                ..Default::default()
+            },
             device: if self.cpu { AnalysisDevice::Cpu } else { AnalysisDevice::Gpu },
-            style: CurvatureStyle { range: self.range, background: self.background.parse::<Background>()?, lines: !self.no_lines },
+            style: CurvatureStyle {
+                range: self.range,
+                background: self.background.parse::<Background>()?,
+                lines: !self.no_lines,
+            },
             output: self.output.clone(),
             raw: self.raw.clone(),
         })

@@ -46,7 +46,12 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Bench(b) => {
             let sizes = b.sizes.split(',').map(args::parse_size).collect::<Result<Vec<_>>>()?;
             let engine = engine(cli)?;
-            let spec = bench::BenchSpec { sizes, iterations: b.iterations, runs: b.runs.max(1), ..Default::default() };
+            let spec = bench::BenchSpec {
+                sizes,
+                iterations: b.iterations,
+                runs: b.runs.max(1),
+                ..Default::default()
+            };
             print!("{}", bench::run(&engine, &spec)?);
             Ok(())
         }

@@ -29,7 +29,9 @@ impl std::str::FromStr for BackendChoice {
             "gl" | "gles" | "opengl" => Ok(Self::Gl),
             "metal" | "mtl" => Ok(Self::Metal),
             "dx12" | "d3d12" => Ok(Self::Dx12),
-            _ => Err(Error::Invalid(format!("unknown backend '{s}' (expected auto, vulkan, gl, metal or dx12)"))),
+            _ => Err(Error::Invalid(format!(
+                "unknown backend '{s}' (expected auto, vulkan, gl, metal or dx12)"
+            ))),
         }
     }
 }
@@ -95,7 +97,11 @@ impl Gpu {
     /// "adapter name (backend, device type, driver)".
     pub fn describe(&self) -> String {
         let i = &self.info;
-        let driver = if i.driver_info.is_empty() { i.driver.clone() } else { format!("{} {}", i.driver, i.driver_info) };
+        let driver = if i.driver_info.is_empty() {
+            i.driver.clone()
+        } else {
+            format!("{} {}", i.driver, i.driver_info)
+        };
         format!("{} ({:?}, {:?}, {})", i.name, i.backend, i.device_type, driver.trim())
     }
 

@@ -30,7 +30,11 @@ pub fn read_texture(gpu: &Gpu, tex: &wgpu::Texture, texel_bytes: u32) -> Result<
         tex.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
             buffer: &staging,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch), rows_per_image: Some(h) },
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(pitch),
+                rows_per_image: Some(h),
+            },
         },
         tex.size(),
     );

@@ -95,6 +95,12 @@ impl Camera {
         }
     }
 
+    /// Where a world point lands in the image: (column, row) in pixels, row 0 at the top.
+    pub fn project(&self, p: Vec3) -> glam::Vec2 {
+        let ndc = self.proj().project_point3(self.view.transform_point3(p));
+        glam::Vec2::new((ndc.x + 1.0) * 0.5 * self.width as f32, (1.0 - ndc.y) * 0.5 * self.height as f32)
+    }
+
     /// Size of one pixel in world units at view depth `d` is `d * k.0 + k.1`.
     pub fn pixel_footprint(&self) -> (f32, f32) {
         let h = self.height as f32;
@@ -121,7 +127,9 @@ impl CameraSpec {
         };
         let forward = target - eye;
         if forward.length_squared() == 0.0 || forward.cross(up).length_squared() < 1e-12 {
-            return Err(Error::Invalid("camera: the eye equals the target, or up is parallel to the view direction".into()));
+            return Err(Error::Invalid(
+                "camera: the eye equals the target, or up is parallel to the view direction".into(),
+            ));
         }
         let view = look_at_mat4(eye, target, up);
         // Clip range from the sphere, so nothing of the model is cut.

@@ -46,16 +46,19 @@ impl Mesh {
         let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
         let mut reader = std::io::BufReader::new(bytes);
         // Materials are not needed by the descriptor: ignore MTL references.
-        let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default()))
-            .map_err(|e| Error::input(path, format!("malformed OBJ: {e}")))?;
+        let (models, _) =
+            tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default())).map_err(|e| {
+                let text = String::from_utf8_lossy(bytes);
+                let at = first_bad_line(&text).map(|n| format!(" at line {n}")).unwrap_or_default();
+                Error::input(path, format!("malformed OBJ{at}: {e}"))
+            })?;
         let mut mesh = Mesh::default();
         let mut normals = Vec::new();
         let mut all_have_normals = true;
         for model in &models {
             let m = &model.mesh;
             let base = mesh.positions.len() as u32;
-            mesh.positions
-                .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+            mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
             let count = m.positions.len() / 3;
             if m.normals.len() == m.positions.len() && count > 0 {
                 normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
@@ -78,14 +81,17 @@ impl Mesh {
     /// least one face with a non-zero area. Degenerate faces are dropped.
     pub fn validate(&mut self, path: &Path) -> Result<()> {
         if self.faces.is_empty() {
-            return Err(Error::input(path, "the mesh has no faces"));
+            return Err(Error::input(path, "the mesh has no faces (is it an OBJ file?)"));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
             return Err(Error::input(path, format!("vertex {} has a NaN or infinite coordinate", i + 1)));
         }
         let n = self.positions.len() as u32;
         if let Some(f) = self.faces.iter().find(|f| f.iter().any(|&i| i >= n)) {
-            return Err(Error::input(path, format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1)));
+            return Err(Error::input(
+                path,
+                format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1),
+            ));
         }
         let positions = &self.positions;
         self.faces.retain(|f| face_normal(positions, f).length_squared() > 0.0);
@@ -125,6 +131,27 @@ impl Mesh {
     pub fn triangle_count(&self) -> usize {
         self.faces.len()
     }
+}
+
+/// The first `v`/`vn`/`vt`/`f` line whose fields are not numbers (1-based), to point the
+/// user at the problem tobj reports without a position.
+fn first_bad_line(text: &str) -> Option<usize> {
+    text.lines()
+        .position(|line| {
+            let mut it = line.split_whitespace();
+            let fields: Vec<&str> = it.by_ref().skip(1).collect();
+            match line.split_whitespace().next() {
+                Some("v" | "vn" | "vt") => fields.iter().any(|f| f.parse::<f32>().is_err()),
+                Some("f") => {
+                    fields.len() < 3
+                        || fields
+                            .iter()
+                            .any(|f| f.split('/').next().is_none_or(|i| i.parse::<i64>().is_err()))
+                }
+                _ => false,
+            }
+        })
+        .map(|n| n + 1)
 }
 
 /// Area-weighted (unnormalised, twice the area) normal of a face.

@@ -25,10 +25,8 @@ fn sculpture_radius(d: Vec3) -> f32 {
         (Vec3::new(-0.7, -0.3, 0.6), 0.18, 9.0),
         (Vec3::new(0.1, -0.9, -0.6), 0.25, 6.0),
     ];
-    let coarse: f32 = lobes
-        .iter()
-        .map(|&(a, h, k)| h * (-(d - a.normalize()).length_squared() * k).exp())
-        .sum();
+    let coarse: f32 =
+        lobes.iter().map(|&(a, h, k)| h * (-(d - a.normalize()).length_squared() * k).exp()).sum();
     // Medium: twisted ridges about the vertical axis.
     let ang = d.z.atan2(d.x) + 2.0 * d.y;
     let medium = 0.035 * (7.0 * ang).sin() * (1.0 - d.y * d.y);

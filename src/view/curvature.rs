@@ -18,7 +18,11 @@ pub enum Background {
 impl std::str::FromStr for Background {
     type Err = crate::Error;
     fn from_str(s: &str) -> crate::Result<Self> {
-        let bad = || crate::Error::Invalid(format!("--background '{s}': expected transparent, white, black or #rrggbb"));
+        let bad = || {
+            crate::Error::Invalid(format!(
+                "--background '{s}': expected transparent, white, black or #rrggbb"
+            ))
+        };
         match s.to_ascii_lowercase().as_str() {
             "transparent" | "none" => Ok(Background::Transparent),
             "white" => Ok(Background::Color([255; 3])),
@@ -51,13 +55,8 @@ impl Default for CurvatureStyle {
 
 /// Diverging map stops in linear RGB, from convex (t = -1) to concave (t = +1): deep blue,
 /// light blue, neutral grey, orange, deep red.
-const STOPS: [[f32; 3]; 5] = [
-    [0.02, 0.08, 0.45],
-    [0.30, 0.55, 0.90],
-    [0.80, 0.80, 0.78],
-    [0.95, 0.45, 0.10],
-    [0.55, 0.04, 0.02],
-];
+const STOPS: [[f32; 3]; 5] =
+    [[0.02, 0.08, 0.45], [0.30, 0.55, 0.90], [0.80, 0.80, 0.78], [0.95, 0.45, 0.10], [0.55, 0.04, 0.02]];
 
 /// Colour (linear RGB) for t in [-1, 1].
 pub fn diverging(t: f32) -> [f32; 3] {

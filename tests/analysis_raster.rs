@@ -1,0 +1,201 @@
+//! The descriptor on rasterized tessellations of analytic surfaces (gbuffer pass included),
+//! GPU and CPU twin, against closed forms; resolution independence; a cube's creases.
+
+mod common;
+
+use common::*;
+use glam::{Vec2, Vec3};
+use lightwarp::analysis::cpu;
+use lightwarp::scene::{procedural, CameraSpec, Mesh, NormalMode};
+use lightwarp::{AnalysisParams, Descriptor, Engine, GBuffer};
+use std::f32::consts::PI;
+
+const N: u32 = 512;
+
+/// GPU descriptor of the rasterized G-buffer, then the CPU twin on the same G-buffer.
+fn both(e: &Engine, gb: &GBuffer, params: &AnalysisParams) -> [(String, Descriptor); 2] {
+    [
+        (format!("{} gpu", name(e)), gpu_descriptor(e, gb, params)),
+        (format!("{} cpu", name(e)), cpu::descriptor(gb, params).unwrap()),
+    ]
+}
+
+#[test]
+fn rasterized_plane_is_flat() {
+    let mesh = grid_mesh(8, 8, |u, v| {
+        (Vec3::new(u * 3.0 - 1.5, v * 3.0 - 1.5, 0.3 * u - 0.2 * v), Vec3::new(-0.1, 0.0667, 1.0).normalize())
+    });
+    for e in engines() {
+        let gb = rasterize(e, &mesh, &ortho_front(N, N, 2.0));
+        let idx = select(N, N, |p| p.abs().max_element() < 240.0);
+        for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
+            let worst = idx.iter().map(|&i| d.ku(i).abs().max(d.kv(i).abs())).fold(0.0, f32::max);
+            assert!(worst < 1e-2, "{dev}: plane |κ| up to {worst}");
+        }
+    }
+}
+
+#[test]
+fn rasterized_paraboloid_matches_closed_form() {
+    let (a, b, h) = (0.5f32, 0.15f32, 2.0f32);
+    for theta_deg in [20.0f32, 105.0] {
+        let theta = theta_deg.to_radians();
+        let rot = |p: Vec2| Vec2::from_angle(-theta).rotate(p);
+        let mesh = procedural::height_field(
+            300,
+            1.5,
+            |p| {
+                let q = rot(p);
+                a * q.x * q.x + b * q.y * q.y
+            },
+            |p| {
+                let q = rot(p);
+                Vec2::from_angle(theta).rotate(Vec2::new(2.0 * a * q.x, 2.0 * b * q.y))
+            },
+        );
+        for e in engines() {
+            let gb = rasterize(e, &mesh, &ortho_front(N, N, h));
+            let idx = select(N, N, |p| p.abs().max_element() < 230.0);
+            for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
+                let (ku, kv) = (2.0 * a * h, 2.0 * b * h);
+                let eu = max_err(&idx, |i| d.ku(i), |_| ku, |_| ku);
+                let ev = max_err(&idx, |i| d.kv(i), |_| kv, |_| kv);
+                assert!(eu < 0.03 && ev < 0.03, "{dev} θ={theta_deg}: κu error {eu}, κv error {ev}");
+                let dir = Vec2::from_angle(theta);
+                let worst = idx.iter().map(|&i| axis_angle_deg(d.u(i), dir)).fold(0.0, f32::max);
+                assert!(worst < 3.0, "{dev} θ={theta_deg}: u off by {worst}°");
+            }
+        }
+    }
+}
+
+fn sphere_mesh() -> Mesh {
+    procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400)
+}
+
+#[test]
+fn rasterized_sphere_matches_closed_form() {
+    let r_px = 0.8 * N as f32 / 2.0;
+    for e in engines() {
+        let gb = rasterize(e, &sphere_mesh(), &ortho_front(N, N, 2.0));
+        let idx = select(N, N, |p| p.length() < 0.8 * r_px);
+        for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
+            let want = |i: usize| sphere_kappa(pixel_pos(N, N, i), r_px, N);
+            let eu = max_err(&idx, |i| d.ku(i), |i| want(i).0, |i| want(i).0.abs());
+            let ev = max_err(&idx, |i| d.kv(i), |i| want(i).1, |i| want(i).1.abs());
+            assert!(eu < 0.03 && ev < 0.03, "{dev}: sphere κu error {eu}, κv error {ev}");
+        }
+    }
+}
+
+#[test]
+fn rasterized_cylinder_matches_closed_form() {
+    let r = 0.7f32;
+    let mesh = grid_mesh(400, 8, |u, v| {
+        let phi = u * PI;
+        let n = Vec3::new(phi.cos(), 0.0, phi.sin());
+        (Vec3::new(r * n.x, v * 3.0 - 1.5, r * n.z), n)
+    });
+    let r_px = r * N as f32 / 2.0;
+    for e in engines() {
+        let gb = rasterize(e, &mesh, &ortho_front(N, N, 2.0));
+        let idx = select(N, N, |p| p.x.abs() < 0.8 * r_px && p.y.abs() < 200.0);
+        for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
+            let want_v = |i: usize| {
+                let x = pixel_pos(N, N, i).x;
+                let z = (r_px * r_px - x * x).sqrt();
+                -r_px * r_px / (z * z * z) * N as f32
+            };
+            let eu = max_err(&idx, |i| d.ku(i), |_| 0.0, |i| want_v(i).abs());
+            let ev = max_err(&idx, |i| d.kv(i), want_v, |i| want_v(i).abs());
+            assert!(eu < 0.03 && ev < 0.03, "{dev}: cylinder κu error {eu}, κv error {ev}");
+        }
+    }
+}
+
+#[test]
+fn curvature_is_resolution_independent() {
+    for e in engines() {
+        let small = rasterize(e, &sphere_mesh(), &ortho_front(256, 256, 2.0));
+        let large = rasterize(e, &sphere_mesh(), &ortho_front(512, 512, 2.0));
+        let params = AnalysisParams::default();
+        let (ds, dl) = (gpu_descriptor(e, &small, &params), gpu_descriptor(e, &large, &params));
+        let r_px = 0.8 * 128.0;
+        let idx = select(256, 256, |p| p.length() < 0.75 * r_px);
+        let mut worst = 0.0f32;
+        for &i in &idx {
+            let (c, r) = (i % 256, i / 256);
+            let block = [(2 * c, 2 * r), (2 * c + 1, 2 * r), (2 * c, 2 * r + 1), (2 * c + 1, 2 * r + 1)];
+            let avg =
+                |f: &dyn Fn(usize) -> f32| block.iter().map(|&(x, y)| f(y * 512 + x)).sum::<f32>() / 4.0;
+            let (ku, kv) = (avg(&|j| dl.ku(j)), avg(&|j| dl.kv(j)));
+            worst = worst.max((ds.ku(i) - ku).abs() / ku.abs()).max((ds.kv(i) - kv).abs() / kv.abs());
+        }
+        assert!(worst < 0.05, "{}: 256 vs 512 differ by {worst}", name(e));
+    }
+}
+
+/// A unit cube with one corner towards the camera.
+fn cube() -> Mesh {
+    let p: Vec<Vec3> =
+        (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    Mesh { positions: p, faces, normals: None }
+}
+
+#[test]
+fn cube_has_creases_at_edges_and_flat_faces() {
+    let spec = CameraSpec { azimuth: 35.0, elevation: 25.0, ortho: Some(None), ..Default::default() };
+    let mesh = cube();
+    let (c, r) = mesh.bounding_sphere();
+    let cam = spec.frame(c, r, 256, 256).unwrap();
+    for e in engines() {
+        let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
+        let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
+        let d = gpu_descriptor(e, &gb, &AnalysisParams::default());
+        let at = |p: Vec3| {
+            let q = cam.project(p);
+            q.y as usize * 256 + q.x as usize
+        };
+        // Visible faces: +x, +y, +z. Their centres are flat and far from edges.
+        for centre in [Vec3::new(0.5, 0.0, 0.0), Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.0, 0.0, 0.5)] {
+            let i = at(centre);
+            assert!(gb.covered(i) && d.wc(i) == 0.0 && d.ws(i) == 0.0, "{}: face centre has edges", name(e));
+            assert!(d.mean(i).abs() < 1e-3, "{}: face centre curved: {}", name(e), d.mean(i));
+        }
+        // The three inner edges meeting at the front corner are creases.
+        for mid in [Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.0, 0.5, 0.5), Vec3::new(0.5, 0.0, 0.5)] {
+            let q = cam.project(mid);
+            let near = select(256, 256, |p| (Vec2::new(p.x + 128.0, 128.0 - p.y) - q).length() < 2.0);
+            let best = near.iter().map(|&i| d.wc(i)).fold(0.0, f32::max);
+            assert!(best > 0.99, "{}: crease at {mid} has wc {best}", name(e));
+        }
+    }
+}
+
+#[test]
+fn gpu_twin_matches_cpu_twin_on_a_real_view() {
+    let mesh = procedural::sculpture(48);
+    let (c, r) = mesh.bounding_sphere();
+    let cam =
+        CameraSpec { azimuth: 30.0, elevation: 15.0, ..Default::default() }.frame(c, r, 320, 240).unwrap();
+    for e in engines() {
+        let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
+        let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
+        let params = AnalysisParams { iterations: Some(20), ..Default::default() };
+        let (g, c) = (gpu_descriptor(e, &gb, &params), cpu::descriptor(&gb, &params).unwrap());
+        let kmax = c.curv.iter().map(|v| v[0].abs().max(v[1].abs())).fold(0.0, f32::max);
+        let mut worst_edges = 0.0f32;
+        let mut worst_k = 0.0f32;
+        for i in 0..g.curv.len() {
+            for k in 0..3 {
+                worst_edges = worst_edges.max((g.edges[i][k] - c.edges[i][k]).abs());
+            }
+            worst_k = worst_k.max((g.ku(i) - c.ku(i)).abs()).max((g.kv(i) - c.kv(i)).abs());
+        }
+        // Tolerances: f32 rounding, FMA and acos differ between shader compilers and Rust.
+        assert!(worst_edges < 1e-3, "{}: edges differ by {worst_edges}", name(e));
+        assert!(worst_k < 1e-3 * kmax, "{}: κ differs by {worst_k} (max |κ| {kmax})", name(e));
+    }
+}

@@ -1,0 +1,193 @@
+//! The `lightwarp` binary end to end on committed data, and every bad-input path: exit
+//! code 2, one line naming the file and the problem, no output left behind.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn lightwarp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
+}
+
+fn data(name: &str) -> String {
+    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn gpu_or_skip() -> bool {
+    if common::engines().is_empty() {
+        eprintln!("note: no GPU adapter, CLI rendering test skipped (LIGHTWARP_REQUIRE_GPU unset)");
+        return false;
+    }
+    true
+}
+
+/// Our error line (Mesa may print its own noise on stderr).
+fn error_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("lightwarp:")).collect();
+    assert_eq!(lines.len(), 1, "expected one error line, got: {err}");
+    lines[0].to_string()
+}
+
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
+}
+
+#[test]
+fn curvature_renders_the_built_in_model() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("curv.png");
+    let out = lightwarp(&["curvature", "-o", png.to_str().unwrap(), "--size", "240x180"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (240, 180));
+    assert_eq!(img.get_pixel(0, 0).0[3], 0, "background is transparent");
+    let (mut warm, mut cold, mut ink) = (0, 0, 0);
+    for p in img.pixels().filter(|p| p.0[3] == 255) {
+        let [r, g, b, _] = p.0.map(i32::from);
+        warm += (r > b + 60) as u32;
+        cold += (b > r + 60) as u32;
+        ink += (r + g + b < 60) as u32;
+    }
+    assert!(warm > 200 && cold > 2000 && ink > 100, "warm {warm} cold {cold} ink {ink}");
+}
+
+#[test]
+fn curvature_writes_raw_channels() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (png, exr) = (dir.path().join("b.png"), dir.path().join("b.exr"));
+    for backend in ["vulkan", "gl"] {
+        let out = lightwarp(&[
+            "curvature",
+            &data("bunny.obj"),
+            "-o",
+            png.to_str().unwrap(),
+            "--raw",
+            exr.to_str().unwrap(),
+            "--size",
+            "160x120",
+            "--backend",
+            backend,
+            "--azimuth",
+            "-30",
+        ]);
+        assert!(out.status.success(), "{backend}: {}", String::from_utf8_lossy(&out.stderr));
+        let image = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
+        let layer = &image.layer_data[0];
+        assert_eq!(layer.size, exr::prelude::Vec2(160, 120));
+        let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+        for want in ["depth", "nx", "ny", "nz", "coverage", "ws", "wc", "ku", "kv", "ux", "uy", "H"] {
+            assert!(names.iter().any(|n| n == want), "{backend}: channel {want} missing from {names:?}");
+        }
+        let get = |name: &str| {
+            let c = layer.channel_data.list.iter().find(|c| c.name.to_string() == name).unwrap();
+            c.sample_data.values_as_f32().collect::<Vec<f32>>()
+        };
+        let (cov, ku, kv) = (get("coverage"), get("ku"), get("kv"));
+        let covered = cov.iter().filter(|&&c| c == 1.0).count();
+        assert!(covered > 3000, "{backend}: {covered} covered pixels");
+        assert!(ku.iter().zip(&kv).all(|(u, v)| u >= v), "{backend}: ku >= kv everywhere");
+    }
+}
+
+#[test]
+fn info_names_the_adapter() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let out = lightwarp(&["info"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("adapter:") && text.contains("backend:"), "{text}");
+}
+
+/// Runs a failing command and checks its one-line message and that nothing was written.
+fn rejects(args: &[&str], file: &str, problem: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let exr = dir.path().join("out.exr");
+    let mut all = vec!["curvature"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["-o", png.to_str().unwrap(), "--raw", exr.to_str().unwrap(), "--size", "64x48"]);
+    let out = lightwarp(&all);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    let line = error_line(&out);
+    assert!(
+        line.contains(file) && line.contains(problem),
+        "{args:?}: message '{line}' should name '{file}' and say '{problem}'"
+    );
+    assert!(files_in(dir.path()).is_empty(), "{args:?}: left {:?}", files_in(dir.path()));
+}
+
+fn bad_obj(dir: &Path, name: &str, text: &[u8]) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn bad_meshes_are_refused_cleanly() {
+    let src = tempfile::tempdir().unwrap();
+    let d = src.path();
+    let cases: Vec<(String, &str)> = vec![
+        (bad_obj(d, "malformed.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n"), "malformed OBJ at line 4"),
+        (bad_obj(d, "noface.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "no faces"),
+        (bad_obj(d, "nan.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"), "NaN or infinite"),
+        (bad_obj(d, "inf.obj", b"v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n"), "NaN or infinite"),
+        (bad_obj(d, "flat.obj", b"v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n"), "degenerate"),
+        (bad_obj(d, "index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"), "out of bounds"),
+        (bad_obj(d, "binary.obj", &[0xff, 0xfe, 0x00, 0x12, 0x80, 0x81]), "not a text OBJ"),
+        (bad_obj(d, "mesh.stl", b"solid x\nendsolid x\n"), "unsupported mesh format"),
+        (d.join("missing.obj").to_str().unwrap().to_string(), "No such file"),
+        (d.to_str().unwrap().to_string(), "is a directory"),
+    ];
+    for (file, problem) in &cases {
+        let name = Path::new(file).file_name().unwrap().to_str().unwrap();
+        rejects(&[file], name, problem);
+    }
+}
+
+#[test]
+fn bad_sizes_and_options_are_refused_cleanly() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let bunny = data("bunny.obj");
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    for (args, problem) in [
+        (vec!["--size", "0x600"], "at least 1 pixel"),
+        (vec!["--size", "20000x100"], "largest image side"),
+        (vec!["--size", "big"], "expected WIDTHxHEIGHT"),
+        (vec!["--scale=-1"], "--scale"),
+        (vec!["--background", "mauve"], "--background"),
+        (vec!["--focus", "0.5"], "--focus"),
+        (vec!["--backend", "glide"], "unknown backend"),
+    ] {
+        let mut all = vec!["curvature", bunny.as_str(), "-o", png.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let out = lightwarp(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let line = error_line(&out);
+        assert!(line.contains(problem), "{args:?}: '{line}'");
+        assert!(!png.exists(), "{args:?} left an output");
+    }
+}
+
+#[test]
+fn an_input_is_never_overwritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("model.png");
+    std::fs::write(&target, b"v 0 0 0\n").unwrap();
+    let out =
+        lightwarp(&["curvature", "--importance", target.to_str().unwrap(), "-o", target.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(error_line(&out).contains("refusing to overwrite an input"));
+    assert_eq!(std::fs::read(&target).unwrap(), b"v 0 0 0\n");
+}

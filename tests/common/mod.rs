@@ -1,0 +1,139 @@
+//! Shared test helpers: one engine per backend (Vulkan and GL), analytic G-buffers, stats.
+#![allow(dead_code)]
+
+use glam::{Vec2, Vec3};
+use lightwarp::{BackendChoice, Descriptor, Engine, GBuffer};
+use std::sync::OnceLock;
+
+/// Engines for every backend the tests must cover. With LIGHTWARP_REQUIRE_GPU set (CI), a
+/// missing backend is a failure; otherwise it is skipped with a message.
+pub fn engines() -> &'static [Engine] {
+    static ENGINES: OnceLock<Vec<Engine>> = OnceLock::new();
+    ENGINES.get_or_init(|| {
+        let require = std::env::var_os("LIGHTWARP_REQUIRE_GPU").is_some_and(|v| v != "0");
+        let mut out = Vec::new();
+        for choice in [BackendChoice::Vulkan, BackendChoice::Gl] {
+            match Engine::new(choice) {
+                Ok(e) => out.push(e),
+                Err(e) if require => {
+                    panic!("LIGHTWARP_REQUIRE_GPU is set but {choice:?} has no adapter: {e}")
+                }
+                Err(e) => eprintln!("note: skipping GPU backend {choice:?}: {e}"),
+            }
+        }
+        out
+    })
+}
+
+/// Name of an engine's backend for assertion messages.
+pub fn name(e: &Engine) -> String {
+    format!("{:?}", e.gpu.info.backend)
+}
+
+/// Pixel centre (view-plane units, y up) of pixel index `i`.
+pub fn pixel_pos(w: u32, h: u32, i: usize) -> Vec2 {
+    let (c, r) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+    Vec2::new(c + 0.5 - w as f32 * 0.5, h as f32 * 0.5 - r - 0.5)
+}
+
+/// Orthographic, one world unit per pixel.
+pub const PIXEL_UNITS: (f32, f32) = (0.0, 1.0);
+
+/// A sphere of radius `r` pixels at the image centre, seen from outside.
+pub fn sphere(w: u32, h: u32, r: f32) -> GBuffer {
+    GBuffer::from_fn(w, h, PIXEL_UNITS, |p| {
+        let z2 = r * r - p.length_squared();
+        (z2 > 0.0).then(|| (Vec3::new(p.x, p.y, z2.sqrt()), 3.0 * r - z2.sqrt()))
+    })
+}
+
+/// Analytic (κu, κv) of that sphere at `p`, per image height `h`.
+pub fn sphere_kappa(p: Vec2, r: f32, h: u32) -> (f32, f32) {
+    let z = (r * r - p.length_squared()).sqrt();
+    // Tangential -1/z and radial -r²/z³; the tangential one is the larger.
+    (-1.0 / z * h as f32, -r * r / (z * z * z) * h as f32)
+}
+
+/// The height field z = a x'² + b y'² with (x', y') = p rotated by -theta (pixel units),
+/// so its principal direction of 2a lies at angle theta.
+pub fn paraboloid(w: u32, h: u32, a: f32, b: f32, theta: f32) -> GBuffer {
+    GBuffer::from_fn(w, h, PIXEL_UNITS, |p| {
+        let q = Vec2::from_angle(-theta).rotate(p);
+        let gq = Vec2::new(2.0 * a * q.x, 2.0 * b * q.y);
+        let g = Vec2::from_angle(theta).rotate(gq);
+        let z = a * q.x * q.x + b * q.y * q.y;
+        Some((Vec3::new(-g.x, -g.y, 1.0), 1000.0 - z))
+    })
+}
+
+/// Indices of pixels whose centre satisfies `keep`.
+pub fn select(w: u32, h: u32, keep: impl Fn(Vec2) -> bool) -> Vec<usize> {
+    (0..(w * h) as usize).filter(|&i| keep(pixel_pos(w, h, i))).collect()
+}
+
+/// Largest error of `got` against `want` over `idx`, relative to `scale` at each pixel.
+pub fn max_err(
+    idx: &[usize],
+    got: impl Fn(usize) -> f32,
+    want: impl Fn(usize) -> f32,
+    scale: impl Fn(usize) -> f32,
+) -> f32 {
+    idx.iter().map(|&i| (got(i) - want(i)).abs() / scale(i)).fold(0.0, f32::max)
+}
+
+/// Angle in degrees between two axes (directions modulo 180°).
+pub fn axis_angle_deg(a: Vec2, b: Vec2) -> f32 {
+    a.normalize().dot(b.normalize()).abs().min(1.0).acos().to_degrees()
+}
+
+/// GPU descriptor of a CPU G-buffer on `e`.
+pub fn gpu_descriptor(e: &Engine, gb: &GBuffer, params: &lightwarp::AnalysisParams) -> Descriptor {
+    let up = lightwarp::gbuffer::GpuGBuffer::upload(&e.gpu, gb);
+    e.descriptor(&up, params).expect("GPU descriptor")
+}
+
+/// Mean and standard deviation.
+pub fn mean_std(v: &[f32]) -> (f32, f32) {
+    let n = v.len() as f32;
+    let m = v.iter().sum::<f32>() / n;
+    (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f32>() / n).sqrt())
+}
+
+/// A (nu x nv)-quad grid mesh from a parametrisation on [0,1]² returning position and normal.
+pub fn grid_mesh(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> lightwarp::scene::Mesh {
+    let mut mesh = lightwarp::scene::Mesh::default();
+    let mut normals = Vec::new();
+    for j in 0..=nv {
+        for i in 0..=nu {
+            let (p, n) = f(i as f32 / nu as f32, j as f32 / nv as f32);
+            mesh.positions.push(p);
+            normals.push(n);
+        }
+    }
+    let row = nu + 1;
+    for j in 0..nv {
+        for i in 0..nu {
+            let v = j * row + i;
+            mesh.faces.push([v, v + 1, v + row + 1]);
+            mesh.faces.push([v, v + row + 1, v + row]);
+        }
+    }
+    mesh.normals = Some(normals);
+    mesh
+}
+
+/// An orthographic camera looking down -z at the origin, `h` world units tall.
+pub fn ortho_front(w: u32, h_px: u32, h: f32) -> lightwarp::scene::Camera {
+    let spec = lightwarp::scene::CameraSpec {
+        ortho: Some(Some(h)),
+        look_at: Some((Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y)),
+        ..Default::default()
+    };
+    spec.frame(Vec3::ZERO, 3.0, w, h_px).expect("camera")
+}
+
+/// Rasterizes `mesh` on `e` and returns the G-buffer read back.
+pub fn rasterize(e: &Engine, mesh: &lightwarp::scene::Mesh, cam: &lightwarp::scene::Camera) -> GBuffer {
+    let m = e.upload_mesh(mesh, lightwarp::scene::NormalMode::default()).expect("upload");
+    e.gbuffer(&m, cam).expect("gbuffer").download(&e.gpu).expect("download")
+}
