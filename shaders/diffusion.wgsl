@@ -2,6 +2,10 @@
 // gradient g, with the conductance c of analysis.edges. The flux between two pixels uses
 // min(c_p, c_q), so it is symmetric and nothing crosses a silhouette or crease (c = 0).
 // A pixel stops once `step` reaches its own iteration count (the importance map I(p)).
+//
+// Speed: the step is bound by memory loads. Each invocation walks a block of BW columns
+// down BH rows, keeping three rows of g and c in registers, so a pixel costs about 2.5
+// loads instead of 10 (DESIGN.md §4 measured 3-4x on llvmpipe).
 
 struct Step {
     index: u32,
@@ -12,28 +16,62 @@ struct Step {
 @group(0) @binding(3) var<storage, read_write> g_out: array<vec2<f32>>;
 @group(1) @binding(0) var<uniform> step: Step;
 
-fn flux(x: i32, y: i32, cp: f32, gp: vec2<f32>) -> vec2<f32> {
+const BW: i32 = 8;
+const BH: i32 = 16;
+
+// Outside the image c = 0, so the flux from there is zero.
+fn load(x: i32, y: i32) -> vec4<f32> {
     if (!inside(x, y)) {
-        return vec2<f32>(0.0);
+        return vec4<f32>(0.0);
     }
-    let j = pixel_index(x, y);
-    return min(cp, edges[j].z) * (g_in[j] - gp);
+    let i = pixel_index(x, y);
+    let e = edges[i];
+    let g = g_in[i];
+    return vec4<f32>(g, e.z, e.w); // g, c, iteration count
 }
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= P.size.x || id.y >= P.size.y) {
+    let x0 = i32(id.x) * BW;
+    let y0 = i32(id.y) * BH;
+    if (x0 >= i32(P.size.x) || y0 >= i32(P.size.y)) {
         return;
     }
-    let x = i32(id.x);
-    let y = i32(id.y);
-    let i = pixel_index(x, y);
-    let e = edges[i];
-    let gp = g_in[i];
-    if (f32(step.index) >= e.w || e.z <= 0.0) {
-        g_out[i] = gp;
-        return;
+    let s = f32(step.index);
+    var up: array<vec4<f32>, 8>;
+    var cur: array<vec4<f32>, 10>; // with one column of halo on each side
+    var dn: array<vec4<f32>, 8>;
+    for (var k = 0; k < BW; k++) {
+        up[k] = load(x0 + k, y0 - 1);
     }
-    let sum = flux(x - 1, y, e.z, gp) + flux(x + 1, y, e.z, gp) + flux(x, y - 1, e.z, gp) + flux(x, y + 1, e.z, gp);
-    g_out[i] = gp + 0.25 * sum;
+    for (var k = 0; k < BW + 2; k++) {
+        cur[k] = load(x0 + k - 1, y0);
+    }
+    let y_end = min(y0 + BH, i32(P.size.y));
+    for (var y = y0; y < y_end; y++) {
+        for (var k = 0; k < BW; k++) {
+            dn[k] = load(x0 + k, y + 1);
+        }
+        for (var k = 0; k < BW; k++) {
+            let x = x0 + k;
+            if (x < i32(P.size.x)) {
+                let p = cur[k + 1];
+                var g = p.xy;
+                if (s < p.w && p.z > 0.0) {
+                    let l = cur[k];
+                    let r = cur[k + 2];
+                    let sum = min(p.z, l.z) * (l.xy - p.xy) + min(p.z, r.z) * (r.xy - p.xy)
+                        + min(p.z, up[k].z) * (up[k].xy - p.xy) + min(p.z, dn[k].z) * (dn[k].xy - p.xy);
+                    g = p.xy + 0.25 * sum;
+                }
+                g_out[pixel_index(x, y)] = g;
+            }
+        }
+        for (var k = 0; k < BW; k++) {
+            up[k] = cur[k + 1];
+            cur[k + 1] = dn[k];
+        }
+        cur[0] = load(x0 - 1, y + 1);
+        cur[BW + 1] = load(x0 + BW, y + 1);
+    }
 }

@@ -55,11 +55,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
     );
     for &(w, h) in &spec.sizes {
         let camera = CameraSpec::default().frame(center, radius, w, h)?;
-        let mut rows: Vec<(String, Vec<Duration>)> = Vec::new();
-        let mut record = |name: &str, d: Duration| match rows.iter_mut().find(|r| r.0 == name) {
-            Some(r) => r.1.push(d),
-            None => rows.push((name.to_string(), vec![d])),
-        };
+        let mut rows = Rows::default();
         for run in 0..=spec.runs {
             let t = Instant::now();
             let gb = engine.gbuffer(&gpu_mesh, &camera)?;
@@ -71,43 +67,63 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let _ = desc.download(&engine.gpu)?;
             let t_readback = t.elapsed();
             let cpu_gb = gb.download(&engine.gpu)?;
-            let cpu_times = cpu_stages(&cpu_gb, &params)?;
+            let cpu_times = cpu_stages(&cpu_gb, &params);
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
-            record("gpu gbuffer", t_gbuffer);
-            for (name, d) in times.stages {
-                record(&format!("gpu {}", name.trim_start_matches("lightwarp.")), d);
+            rows.add("gpu gbuffer", t_gbuffer, None);
+            for st in times.stages {
+                rows.add(&format!("gpu {}", st.name.trim_start_matches("lightwarp.")), st.wall, st.gpu);
             }
-            record("gpu readback (descriptor)", t_readback);
+            rows.add("gpu readback (descriptor)", t_readback, None);
             for (name, d) in cpu_times {
-                record(&format!("cpu {name}"), d);
+                rows.add(&format!("cpu {name}"), d, None);
             }
         }
-        let _ = writeln!(out, "\n{w}x{h}:");
-        let mut gpu_analysis = 0.0;
-        let mut cpu_analysis = 0.0;
-        for (name, v) in &rows {
-            let m = ms(median(v.clone()));
+        let _ = writeln!(out, "\n{w}x{h}:  {:<28} {:>9} {:>12}", "stage", "wall ms", "timestamp ms");
+        let (mut gpu_total, mut cpu_total) = (0.0, 0.0);
+        for (name, wall, ts) in &rows.0 {
+            let m = ms(median(wall.clone()));
+            let t = if ts.is_empty() { f64::NAN } else { ms(median(ts.clone())) };
             let per_iter = if name.ends_with("diffusion") && spec.iterations > 0 {
-                format!("  ({:.2} ms per iteration)", m / spec.iterations as f64)
+                let best = if t.is_nan() { m } else { t };
+                format!("  ({:.2} ms per iteration)", best / spec.iterations as f64)
             } else {
                 String::new()
             };
-            let _ = writeln!(out, "  {name:<32} {m:9.2} ms{per_iter}");
+            let ts_text = if t.is_nan() { "-".to_string() } else { format!("{t:.2}") };
+            let _ = writeln!(out, "  {name:<36} {m:9.2} {ts_text:>12}{per_iter}");
             if name.starts_with("gpu analysis") {
-                gpu_analysis += m;
+                gpu_total += m;
             } else if name.starts_with("cpu analysis") {
-                cpu_analysis += m;
+                cpu_total += m;
             }
         }
-        let _ = writeln!(out, "  {:<32} {gpu_analysis:9.2} ms", "gpu analysis total");
-        let _ = writeln!(out, "  {:<32} {cpu_analysis:9.2} ms", "cpu analysis total");
+        let _ = writeln!(out, "  {:<36} {gpu_total:9.2}", "gpu analysis total (wall)");
+        let _ = writeln!(out, "  {:<36} {cpu_total:9.2}", "cpu analysis total");
     }
     Ok(out)
 }
 
-fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Result<Vec<(&'static str, Duration)>> {
+/// Samples per row name, in first-seen order: (name, wall times, timestamp times).
+#[derive(Default)]
+struct Rows(Vec<(String, Vec<Duration>, Vec<Duration>)>);
+
+impl Rows {
+    fn add(&mut self, name: &str, wall: Duration, gpu: Option<Duration>) {
+        let k = match self.0.iter().position(|r| r.0 == name) {
+            Some(k) => k,
+            None => {
+                self.0.push((name.to_string(), Vec::new(), Vec::new()));
+                self.0.len() - 1
+            }
+        };
+        self.0[k].1.push(wall);
+        self.0[k].2.extend(gpu);
+    }
+}
+
+fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Vec<(&'static str, Duration)> {
     let u = params.uniforms(gb.width, gb.height, gb.footprint, false);
     let t = Instant::now();
     let (edges, g0) = cpu::edges(gb, &u, None);
@@ -118,5 +134,5 @@ fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Result<Vec<(&'sta
     let t = Instant::now();
     let _ = cpu::hessian(&u, &edges, &g);
     let t_hess = t.elapsed();
-    Ok(vec![("analysis.edges", t_edges), ("analysis.diffusion", t_diff), ("analysis.hessian", t_hess)])
+    vec![("analysis.edges", t_edges), ("analysis.diffusion", t_diff), ("analysis.hessian", t_hess)]
 }

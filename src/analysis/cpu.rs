@@ -66,42 +66,69 @@ pub fn edges(gb: &GBuffer, u: &Uniforms, importance: Option<&[f32]>) -> (Vec<[f3
 /// `analysis.diffusion`: `steps` Perona–Malik iterations of g.
 pub fn diffusion(u: &Uniforms, edges: &[[f32; 4]], mut g: Vec<[f32; 2]>, steps: u32) -> Vec<[f32; 2]> {
     let (w, h) = (u.size[0] as usize, u.size[1] as usize);
+    // Conductance and iteration count as their own arrays: a quarter of the memory traffic.
+    let c: Vec<f32> = edges.iter().map(|e| e[2]).collect();
+    let n: Vec<f32> = edges.iter().map(|e| e[3]).collect();
     let mut next = g.clone();
+    const ROWS: usize = 8; // rows per rayon task
     for step in 0..steps {
         let s = step as f32;
-        next.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            for (x, o) in row.iter_mut().enumerate() {
-                let i = y * w + x;
-                let (e, gp) = (edges[i], g[i]);
-                if s >= e[3] || e[2] <= 0.0 {
-                    *o = gp;
-                    continue;
-                }
-                let mut sum = [0.0f32; 2];
-                let mut flux = |j: usize| {
-                    let c = e[2].min(edges[j][2]);
-                    sum[0] += c * (g[j][0] - gp[0]);
-                    sum[1] += c * (g[j][1] - gp[1]);
-                };
-                // Same order as the shader: left, right, up, down.
-                if x > 0 {
-                    flux(i - 1);
-                }
-                if x + 1 < w {
-                    flux(i + 1);
-                }
-                if y > 0 {
-                    flux(i - w);
-                }
-                if y + 1 < h {
-                    flux(i + w);
-                }
-                *o = [gp[0] + 0.25 * sum[0], gp[1] + 0.25 * sum[1]];
+        next.par_chunks_mut(w * ROWS).enumerate().for_each(|(chunk, out)| {
+            for (r, row) in out.chunks_mut(w).enumerate() {
+                diffuse_row(s, w, h, chunk * ROWS + r, &g, &c, &n, row);
             }
         });
         std::mem::swap(&mut g, &mut next);
     }
     g
+}
+
+/// One row of one diffusion step; neighbours outside the image have c = 0 (no flux).
+#[allow(clippy::too_many_arguments)]
+fn diffuse_row(
+    s: f32,
+    w: usize,
+    h: usize,
+    y: usize,
+    g: &[[f32; 2]],
+    c: &[f32],
+    n: &[f32],
+    out: &mut [[f32; 2]],
+) {
+    let base = y * w;
+    let row = |dy: isize| {
+        let yy = y as isize + dy;
+        (yy >= 0 && (yy as usize) < h).then(|| yy as usize * w)
+    };
+    let (up, dn) = (row(-1), row(1));
+    for x in 0..w {
+        let i = base + x;
+        let (gp, cp) = (g[i], c[i]);
+        if s >= n[i] || cp <= 0.0 {
+            out[x] = gp;
+            continue;
+        }
+        let mut sum = [0.0f32; 2];
+        let mut flux = |j: usize| {
+            let k = cp.min(c[j]);
+            sum[0] += k * (g[j][0] - gp[0]);
+            sum[1] += k * (g[j][1] - gp[1]);
+        };
+        // Same order as the shader: left, right, up, down.
+        if x > 0 {
+            flux(i - 1);
+        }
+        if x + 1 < w {
+            flux(i + 1);
+        }
+        if let Some(r) = up {
+            flux(r + x);
+        }
+        if let Some(r) = dn {
+            flux(r + x);
+        }
+        out[x] = [gp[0] + 0.25 * sum[0], gp[1] + 0.25 * sum[1]];
+    }
 }
 
 /// `analysis.hessian`: (κu, κv, ux, uy) per pixel.

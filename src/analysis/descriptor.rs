@@ -4,7 +4,7 @@
 use super::{AnalysisParams, Descriptor};
 use crate::error::Result;
 use crate::gbuffer::GpuGBuffer;
-use crate::gpu::{readback, Gpu};
+use crate::gpu::{readback, timer::Timer, Gpu};
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
@@ -12,12 +12,25 @@ const COMMON: &str = include_str!("../../shaders/analysis_common.wgsl");
 /// Dynamic-offset stride of the per-step uniform.
 const STEP_STRIDE: u64 = 256;
 const WORKGROUP: u32 = 8;
+/// Pixels per invocation of diffusion.wgsl (BW, BH there).
+const DIFFUSION_BLOCK: (u32, u32) = (8, 16);
 
-/// Wall time of each stage when [`AnalysisPasses::run`] is asked to time them.
+/// The time of one stage.
+#[derive(Clone, Debug)]
+pub struct StageTime {
+    /// The stage's GPU label.
+    pub name: &'static str,
+    /// Wall time from recording to completion (the stage submitted and waited for alone).
+    pub wall: Duration,
+    /// GPU time between the pass's timestamps, where the adapter has them.
+    pub gpu: Option<Duration>,
+}
+
+/// Times of each stage when [`AnalysisPasses::run`] is asked to time them.
 #[derive(Clone, Debug, Default)]
 pub struct StageTimes {
-    /// (stage label, time) in pipeline order.
-    pub stages: Vec<(&'static str, Duration)>,
+    /// In pipeline order.
+    pub stages: Vec<StageTime>,
 }
 
 /// The descriptor's buffers on the GPU.
@@ -273,23 +286,29 @@ impl AnalysisPasses {
             ],
         );
         let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
+        // diffusion.wgsl: each invocation walks a block of BLOCK.0 x BLOCK.1 pixels.
+        let diffusion_groups =
+            (w.div_ceil(DIFFUSION_BLOCK.0 * WORKGROUP), h.div_ceil(DIFFUSION_BLOCK.1 * WORKGROUP));
 
+        let timer = times.as_ref().and_then(|_| Timer::new(gpu, 3));
         let mut enc = device.create_command_encoder(&Default::default());
+        let mut k = 0;
         let mut stage =
             |enc: &mut wgpu::CommandEncoder, name: &'static str, record: &dyn Fn(&mut wgpu::ComputePass)| {
                 let start = Instant::now();
                 {
                     let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some(name),
-                        timestamp_writes: None,
+                        timestamp_writes: timer.as_ref().map(|t| t.compute(k)),
                     });
                     record(&mut pass);
                 }
+                k += 1;
                 if let Some(t) = times.as_deref_mut() {
                     let done = std::mem::replace(enc, device.create_command_encoder(&Default::default()));
                     gpu.queue.submit([done.finish()]);
                     gpu.wait();
-                    t.stages.push((name, start.elapsed()));
+                    t.stages.push(StageTime { name, wall: start.elapsed(), gpu: None });
                 }
             };
         stage(&mut enc, "lightwarp.analysis.edges", &|pass| {
@@ -302,7 +321,7 @@ impl AnalysisPasses {
             for s in 0..steps {
                 pass.set_bind_group(0, &ping_pong[(s % 2) as usize], &[]);
                 pass.set_bind_group(1, &step_bind, &[(s as u64 * STEP_STRIDE) as u32]);
-                pass.dispatch_workgroups(groups.0, groups.1, 1);
+                pass.dispatch_workgroups(diffusion_groups.0, diffusion_groups.1, 1);
             }
         });
         stage(&mut enc, "lightwarp.analysis.hessian", &|pass| {
@@ -311,6 +330,11 @@ impl AnalysisPasses {
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         gpu.queue.submit([enc.finish()]);
+        if let (Some(timer), Some(t)) = (&timer, times) {
+            for (st, d) in t.stages.iter_mut().zip(timer.read(gpu, 3)?) {
+                st.gpu = Some(d);
+            }
+        }
         Ok(GpuDescriptor {
             width: w,
             height: h,

@@ -2,5 +2,6 @@
 
 pub mod context;
 pub mod readback;
+pub mod timer;
 
 pub use context::{BackendChoice, Gpu};
