@@ -40,7 +40,6 @@ fn ms(d: Duration) -> f64 {
 /// Runs the benchmark and returns a printable report.
 pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
     let mesh = procedural::sculpture(spec.detail);
-    let (center, radius) = mesh.bounding_sphere();
     let gpu_mesh = engine.upload_mesh(&mesh, NormalMode::default())?;
     let params = AnalysisParams { iterations: Some(spec.iterations), ..Default::default() };
     let mut out = String::new();
@@ -54,7 +53,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
         rayon::current_num_threads()
     );
     for &(w, h) in &spec.sizes {
-        let camera = CameraSpec::default().frame(center, radius, w, h)?;
+        let camera = CameraSpec::default().frame(&mesh.positions, w, h)?;
         let mut rows = Rows::default();
         for run in 0..=spec.runs {
             let t = Instant::now();

@@ -95,8 +95,7 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<(GBuffer, Descri
         Some(path) => load_mesh(path)?,
         None => default_model()?,
     };
-    let (center, radius) = mesh.bounding_sphere();
-    let camera = job.camera.frame(center, radius, w, h)?;
+    let camera = job.camera.frame(&mesh.referenced_positions(), w, h)?;
     let gpu_mesh = engine.upload_mesh(&mesh, job.normals)?;
     let gpu_gb = engine.gbuffer(&gpu_mesh, &camera)?;
     let gb = gpu_gb.download(&engine.gpu)?;

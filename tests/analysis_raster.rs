@@ -148,8 +148,7 @@ fn cube() -> Mesh {
 fn cube_has_creases_at_edges_and_flat_faces() {
     let spec = CameraSpec { azimuth: 35.0, elevation: 25.0, ortho: Some(None), ..Default::default() };
     let mesh = cube();
-    let (c, r) = mesh.bounding_sphere();
-    let cam = spec.frame(c, r, 256, 256).unwrap();
+    let cam = spec.frame(&mesh.positions, 256, 256).unwrap();
     for e in engines() {
         let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
         let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
@@ -177,9 +176,9 @@ fn cube_has_creases_at_edges_and_flat_faces() {
 #[test]
 fn gpu_twin_matches_cpu_twin_on_a_real_view() {
     let mesh = procedural::sculpture(48);
-    let (c, r) = mesh.bounding_sphere();
-    let cam =
-        CameraSpec { azimuth: 30.0, elevation: 15.0, ..Default::default() }.frame(c, r, 320, 240).unwrap();
+    let cam = CameraSpec { azimuth: 30.0, elevation: 15.0, ..Default::default() }
+        .frame(&mesh.positions, 320, 240)
+        .unwrap();
     for e in engines() {
         let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
         let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();

@@ -112,17 +112,25 @@ impl Camera {
 }
 
 impl CameraSpec {
-    /// Frames a bounding sphere (`center`, `radius`) into an image of `width` x `height`.
-    pub fn frame(&self, center: Vec3, radius: f32, width: u32, height: u32) -> Result<Camera> {
+    /// Frames `points` (the model's vertices) into an image of `width` x `height`: the view
+    /// direction comes from the orbit angles (or the explicit eye and target), then the
+    /// target is centred on the points' extent across the view and the distance (or the
+    /// orthographic height) set so that every point lies inside the frame with a 4% margin.
+    pub fn frame(&self, points: &[Vec3], width: u32, height: u32) -> Result<Camera> {
         self.check()?;
+        if points.is_empty() {
+            return Err(Error::Invalid("camera: nothing to frame".into()));
+        }
         let aspect = width as f32 / height as f32;
+        let center = points.iter().fold(Vec3::ZERO, |a, p| a + *p) / points.len() as f32;
         let (eye, target, up) = match self.look_at {
             Some(v) => v,
             None => {
-                let fit = fit_distance(self.fov_y, aspect, radius);
-                let dist = if self.ortho.is_some() { 3.0 * radius } else { fit * self.distance };
                 let (dir, up) = self.orbit();
-                (center + dir * dist, center, up)
+                let basis = Basis::new(dir, up)?;
+                let (lo, hi) = basis.extent(points, center);
+                let target = center + basis.right * (lo.x + hi.x) * 0.5 + basis.up * (lo.y + hi.y) * 0.5;
+                (target + dir * self.fit(&basis, points, target, aspect), target, up)
             }
         };
         let forward = target - eye;
@@ -132,17 +140,42 @@ impl CameraSpec {
             ));
         }
         let view = look_at_mat4(eye, target, up);
-        // Clip range from the sphere, so nothing of the model is cut.
-        let d = (view.transform_point3(center).z * -1.0).max(0.0);
-        let far = d + radius * 1.05 + 1e-3;
-        let near = (d - radius * 1.05).max(far * 1e-4);
+        // Clip range from the points' depths, so nothing of the model is cut.
+        let (zmin, zmax) = points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+            let d = -view.transform_point3(*p).z;
+            (a.min(d), b.max(d))
+        });
+        let pad = (zmax - zmin).max(1e-6) * 0.02;
+        let far = zmax + pad;
+        let near = (zmin - pad).max(far * 1e-4);
         let projection = match self.ortho {
             None => Projection::Perspective { fov_y: self.fov_y },
-            Some(h) => Projection::Ortho {
-                height: h.unwrap_or(2.0 * radius * 1.08 * self.distance * (1.0f32).max(1.0 / aspect)),
-            },
+            Some(Some(h)) => Projection::Ortho { height: h },
+            Some(None) => {
+                let basis = Basis::new((eye - target).normalize(), up)?;
+                let (lo, hi) = basis.extent(points, target);
+                let half = (lo.x.abs().max(hi.x.abs()) / aspect).max(lo.y.abs().max(hi.y.abs()));
+                Projection::Ortho { height: 2.0 * half * MARGIN * self.distance }
+            }
         };
         Ok(Camera { view, projection, near, far, width, height })
+    }
+
+    /// Distance from `target` at which every point fits the perspective frame.
+    fn fit(&self, basis: &Basis, points: &[Vec3], target: Vec3, aspect: f32) -> f32 {
+        let ty = (self.fov_y.to_radians() * 0.5).tan() / MARGIN;
+        let tx = ty * aspect;
+        let d = points
+            .iter()
+            .map(|p| {
+                let q = basis.local(*p - target);
+                (q.z + q.x.abs() / tx).max(q.z + q.y.abs() / ty)
+            })
+            .fold(0.0f32, f32::max);
+        let extent = points.iter().map(|p| p.distance(target)).fold(0.0f32, f32::max);
+        // An orthographic camera still needs to stand outside the model.
+        let d = if self.ortho.is_some() { 2.0 * extent + 1.0 } else { d * self.distance };
+        d.max(extent * 1e-3 + f32::MIN_POSITIVE)
     }
 
     fn check(&self) -> Result<()> {
@@ -175,9 +208,37 @@ impl CameraSpec {
     }
 }
 
-/// Distance at which a sphere of `radius` just fits both image axes.
-fn fit_distance(fov_y: f32, aspect: f32, radius: f32) -> f32 {
-    let half_y = (fov_y.to_radians() * 0.5).tan();
-    let half_min = half_y.min(half_y * aspect);
-    radius * (1.0 + half_min * half_min).sqrt() / half_min * 1.04
+/// Frame margin: points fill at most 1/MARGIN of each image axis.
+const MARGIN: f32 = 1.04;
+
+/// The camera's axes in model space: right, up, and `back` (from the target to the eye).
+struct Basis {
+    right: Vec3,
+    up: Vec3,
+    back: Vec3,
+}
+
+impl Basis {
+    fn new(back: Vec3, up: Vec3) -> Result<Basis> {
+        let right = up
+            .cross(back)
+            .try_normalize()
+            .ok_or_else(|| Error::Invalid("camera: up is parallel to the view direction".into()))?;
+        Ok(Basis { right, up: back.cross(right), back })
+    }
+
+    fn local(&self, v: Vec3) -> Vec3 {
+        Vec3::new(v.dot(self.right), v.dot(self.up), v.dot(self.back))
+    }
+
+    /// Smallest and largest (right, up) coordinates of the points around `origin`.
+    fn extent(&self, points: &[Vec3], origin: Vec3) -> (glam::Vec2, glam::Vec2) {
+        points.iter().fold(
+            (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| {
+                let q = self.local(*p - origin).truncate();
+                (lo.min(q), hi.max(q))
+            },
+        )
+    }
 }

@@ -15,22 +15,6 @@ pub struct Mesh {
     pub normals: Option<Vec<Vec3>>,
 }
 
-/// Axis-aligned bounds and the bounding sphere used for auto-framing.
-#[derive(Clone, Copy, Debug)]
-pub struct Bounds {
-    /// Minimum corner.
-    pub min: Vec3,
-    /// Maximum corner.
-    pub max: Vec3,
-}
-
-impl Bounds {
-    /// Centre of the box.
-    pub fn center(&self) -> Vec3 {
-        (self.min + self.max) * 0.5
-    }
-}
-
 impl Mesh {
     /// Loads a Wavefront OBJ: triangulated, all objects merged into one mesh.
     pub fn load_obj(path: &Path) -> Result<Mesh> {
@@ -106,25 +90,11 @@ impl Mesh {
         Ok(())
     }
 
-    /// Bounding box of the referenced vertices.
-    pub fn bounds(&self) -> Bounds {
-        let mut min = Vec3::splat(f32::INFINITY);
-        let mut max = Vec3::splat(f32::NEG_INFINITY);
-        for f in &self.faces {
-            for &i in f {
-                let p = self.positions[i as usize];
-                min = min.min(p);
-                max = max.max(p);
-            }
-        }
-        Bounds { min, max }
-    }
-
-    /// Bounding sphere (box centre, farthest vertex).
-    pub fn bounding_sphere(&self) -> (Vec3, f32) {
-        let c = self.bounds().center();
-        let r = self.positions.iter().map(|p| p.distance(c)).fold(0.0f32, f32::max);
-        (c, r.max(f32::MIN_POSITIVE))
+    /// The positions that some face uses (stray vertices do not count for framing).
+    pub fn referenced_positions(&self) -> Vec<Vec3> {
+        let mut used = vec![false; self.positions.len()];
+        self.faces.iter().flatten().for_each(|&i| used[i as usize] = true);
+        self.positions.iter().zip(used).filter_map(|(p, u)| u.then_some(*p)).collect()
     }
 
     /// Number of triangles.

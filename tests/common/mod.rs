@@ -129,7 +129,7 @@ pub fn ortho_front(w: u32, h_px: u32, h: f32) -> lightwarp::scene::Camera {
         look_at: Some((Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y)),
         ..Default::default()
     };
-    spec.frame(Vec3::ZERO, 3.0, w, h_px).expect("camera")
+    spec.frame(&[Vec3::splat(-2.0), Vec3::splat(2.0)], w, h_px).expect("camera")
 }
 
 /// Rasterizes `mesh` on `e` and returns the G-buffer read back.
