@@ -3,17 +3,16 @@
 // min(c_p, c_q), so it is symmetric and nothing crosses a silhouette or crease (c = 0).
 // A pixel stops once `step` reaches its own iteration count (the importance map I(p)).
 //
-// Speed: the step is bound by memory loads. Each invocation walks a block of BW columns
-// down BH rows, keeping three rows of g and c in registers, so a pixel costs about 2.5
-// loads instead of 10 (DESIGN.md §4 measured 3-4x on llvmpipe).
+// Speed: the step is bound by memory loads. The state is one vec4 per pixel (g, c, count),
+// and each invocation walks a block of BW columns down BH rows keeping three rows of it in
+// registers, so a pixel costs about 1.25 loads instead of 10.
 
 struct Step {
     index: u32,
 }
 
-@group(0) @binding(1) var<storage, read> edges: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> g_in: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read_write> g_out: array<vec2<f32>>;
+@group(0) @binding(1) var<storage, read> state_in: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> state_out: array<vec4<f32>>;
 @group(1) @binding(0) var<uniform> step: Step;
 
 const BW: i32 = 8;
@@ -24,10 +23,7 @@ fn load(x: i32, y: i32) -> vec4<f32> {
     if (!inside(x, y)) {
         return vec4<f32>(0.0);
     }
-    let i = pixel_index(x, y);
-    let e = edges[i];
-    let g = g_in[i];
-    return vec4<f32>(g, e.z, e.w); // g, c, iteration count
+    return state_in[pixel_index(x, y)]; // g, c, iteration count
 }
 
 @compute @workgroup_size(8, 8)
@@ -64,7 +60,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                         + min(p.z, up[k].z) * (up[k].xy - p.xy) + min(p.z, dn[k].z) * (dn[k].xy - p.xy);
                     g = p.xy + 0.25 * sum;
                 }
-                g_out[pixel_index(x, y)] = g;
+                state_out[pixel_index(x, y)] = vec4<f32>(g, p.zw);
             }
         }
         for (var k = 0; k < BW; k++) {

@@ -1,11 +1,12 @@
 // analysis.edges (Algorithm 1, lines 1-3): silhouette weight ws (Sobel on depth), crease
 // weight wc (dihedral angle between neighbouring normals), conductance c = 1 - max(ws, wc),
-// the per-pixel diffusion iteration count, and the depth gradient g0 = -n.xy / nz.
+// the per-pixel diffusion iteration count, and the diffusion state (g0, c, count) with the
+// depth gradient g0 = -n.xy / nz.
 
 @group(0) @binding(1) var gbuf: texture_2d<u32>;
 @group(0) @binding(2) var<storage, read> importance: array<f32>;
 @group(0) @binding(3) var<storage, read_write> edges: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> g_out: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> state: array<vec4<f32>>;
 
 fn texel(x: i32, y: i32) -> vec4<f32> {
     // Clamp to the border: the image edge is not a silhouette.
@@ -24,7 +25,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let t = texel(x, y);
     if (t.w <= 0.0) {
         edges[i] = vec4<f32>(1.0, 0.0, 0.0, 0.0);
-        g_out[i] = vec2<f32>(0.0);
+        state[i] = vec4<f32>(0.0);
         return;
     }
     var outline = false;
@@ -51,8 +52,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (P.has_importance != 0u) {
         scale = 1.0 - clamp(importance[i], 0.0, 1.0);
     }
-    edges[i] = vec4<f32>(ws, wc, 1.0 - max(ws, wc), round(f32(P.iterations) * scale));
-    g_out[i] = -t.xy / max(t.z, P.nz_min);
+    let c = 1.0 - max(ws, wc);
+    let count = round(f32(P.iterations) * scale);
+    edges[i] = vec4<f32>(ws, wc, c, count);
+    state[i] = vec4<f32>(-t.xy / max(t.z, P.nz_min), c, count);
 }
 
 // Sobel's smoothing weights 1, 2, 1 across the derivative direction.

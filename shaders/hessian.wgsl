@@ -3,9 +3,8 @@
 // (curvature is undefined where the stencil touches a silhouette or crease), then its
 // eigen-decomposition: ku >= kv and the unit direction u of ku (view space, y up).
 
-@group(0) @binding(1) var<storage, read> edges: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> g: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read_write> curv: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read> state: array<vec4<f32>>; // g, c, count
+@group(0) @binding(2) var<storage, read_write> curv: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -22,8 +21,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let cx = clamp(x + dx, 0, i32(P.size.x) - 1);
             let cy = clamp(y + dy, 0, i32(P.size.y) - 1);
             let j = pixel_index(cx, cy);
-            c_min = min(c_min, edges[j].z);
-            let q = g[j];
+            let st = state[j];
+            c_min = min(c_min, st.z);
+            let q = st.xy;
             d_col += f32(dx) * select(1.0, 2.0, dy == 0) * q;
             d_row += f32(dy) * select(1.0, 2.0, dx == 0) * q;
         }

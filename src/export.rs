@@ -11,17 +11,32 @@ use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    write_files(&[(path, bytes.to_vec())])
+}
+
+/// Writes several files as one outcome: every file goes to a temporary file beside its
+/// target first, and only when all are written are they renamed into place. On failure
+/// nothing is left behind.
+pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
+    let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
+    let cleanup = || temps.iter().for_each(|t| drop(std::fs::remove_file(t)));
+    for ((path, bytes), tmp) in files.iter().zip(&temps) {
+        let written = std::fs::File::create(tmp).and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        });
+        if let Err(e) = written {
+            cleanup();
+            return Err(Error::io(path, e));
+        }
+    }
+    for ((path, _), tmp) in files.iter().zip(&temps) {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            cleanup();
+            return Err(Error::io(path, e));
+        }
+    }
+    Ok(())
 }
 
 fn temp_path(path: &Path) -> PathBuf {
@@ -29,16 +44,21 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.lightwarp-tmp", std::process::id()))
 }
 
-/// Encodes an RGBA image as PNG and writes it.
-pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
+/// Encodes an RGBA image as PNG; `path` only names the target in errors.
+pub fn encode_png(path: &Path, img: &RgbaImage) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
         .map_err(|e| Error::input(path, format!("PNG encoding failed: {e}")))?;
-    write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
-/// Named float32 channels, each `width * height` values, row 0 at the top.
-pub fn write_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec<f32>)>) -> Result<()> {
+/// Encodes and writes a PNG.
+pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
+    write_atomic(path, &encode_png(path, img)?)
+}
+
+/// Encodes named float32 channels, each `width * height` values, row 0 at the top.
+pub fn encode_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec<f32>)>) -> Result<Vec<u8>> {
     use exr::prelude::{
         AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
         WritableImage,
@@ -56,13 +76,13 @@ pub fn write_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec<
         .write()
         .to_buffered(&mut bytes)
         .map_err(|e| crate::Error::input(path, format!("EXR encoding failed: {e}")))?;
-    write_atomic(path, bytes.get_ref())
+    Ok(bytes.into_inner())
 }
 
 /// The raw descriptor as EXR: depth, nx, ny, nz (view space, y up), coverage, ws, wc, ku,
 /// kv, H (per image height, concave positive), and ux, uy: the direction of ku in image
 /// axes, x right and y *down* like the rows of the picture.
-pub fn write_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<()> {
+pub fn encode_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<Vec<u8>> {
     let n = gb.texels.len();
     let col = |f: &dyn Fn(usize) -> f32| (0..n).map(f).collect::<Vec<f32>>();
     let channels = vec![
@@ -79,5 +99,5 @@ pub fn write_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<()> {
         ("uy", col(&|i| -desc.u(i).y)),
         ("H", col(&|i| desc.mean(i))),
     ];
-    write_exr(path, gb.width, gb.height, channels)
+    encode_exr(path, gb.width, gb.height, channels)
 }

@@ -4,7 +4,7 @@ use crate::analysis::{cpu, AnalysisParams, Descriptor};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::scene::{CameraSpec, Mesh, NormalMode};
-use crate::view::{curvature, CurvatureStyle};
+use crate::view::{self, curvature, CurvatureStyle};
 use crate::{export, GBuffer};
 use std::path::{Path, PathBuf};
 
@@ -19,11 +19,39 @@ pub fn default_model() -> Result<Mesh> {
 /// Where the analysis runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AnalysisDevice {
-    /// The GPU passes.
+    /// The CPU twin when the adapter is itself a CPU (lavapipe, llvmpipe), where it is
+    /// about 4x faster (BENCHMARKS.md); the GPU passes otherwise.
     #[default]
+    Auto,
+    /// The GPU passes.
     Gpu,
     /// The CPU twin (faster on machines whose only adapter is a software one).
     Cpu,
+}
+
+impl AnalysisDevice {
+    /// `Auto` made concrete for `engine`'s adapter.
+    pub fn resolve(self, engine: &Engine) -> AnalysisDevice {
+        match self {
+            AnalysisDevice::Auto if engine.gpu.info.device_type == wgpu::DeviceType::Cpu => {
+                AnalysisDevice::Cpu
+            }
+            AnalysisDevice::Auto => AnalysisDevice::Gpu,
+            other => other,
+        }
+    }
+}
+
+impl std::str::FromStr for AnalysisDevice {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "gpu" => Ok(Self::Gpu),
+            "cpu" => Ok(Self::Cpu),
+            _ => Err(Error::Invalid(format!("--analysis '{s}': expected auto, gpu or cpu"))),
+        }
+    }
 }
 
 /// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
@@ -43,6 +71,8 @@ pub struct CurvatureJob {
     pub device: AnalysisDevice,
     /// Picture settings.
     pub style: CurvatureStyle,
+    /// Samples per pixel along each axis for the picture (anti-aliasing), 1 to 4.
+    pub supersample: u32,
     /// The PNG.
     pub output: PathBuf,
     /// Optional float EXR of every buffer.
@@ -78,8 +108,9 @@ pub fn check_output(output: &Path, expected_ext: &str, inputs: &[&Path]) -> Resu
     Ok(())
 }
 
-/// Runs a curvature job; returns the descriptor and G-buffer it exported.
-pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<(GBuffer, Descriptor)> {
+/// Runs a curvature job: the PNG is rendered at `supersample`² samples per pixel and
+/// filtered down; the raw EXR holds the descriptor at the output size itself.
+pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
     let mut inputs: Vec<&Path> = job.model.iter().map(|p| p.as_path()).collect();
     if let crate::Importance::Map(p) = &job.analysis.importance {
         inputs.push(p);
@@ -89,26 +120,35 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<(GBuffer, Descri
         check_output(raw, "exr", &inputs)?;
     }
     job.analysis.check()?;
+    let k = job.supersample;
+    if !(1..=4).contains(&k) {
+        return Err(Error::Invalid(format!("--supersample {k} is out of range (1 to 4)")));
+    }
     let (w, h) = job.size;
     engine.check_size(w, h)?;
+    engine.check_size(w * k, h * k)?;
     let mesh = match &job.model {
         Some(path) => load_mesh(path)?,
         None => default_model()?,
     };
-    let camera = job.camera.frame(&mesh.referenced_positions(), w, h)?;
+    let points = mesh.referenced_positions();
     let gpu_mesh = engine.upload_mesh(&mesh, job.normals)?;
-    let gpu_gb = engine.gbuffer(&gpu_mesh, &camera)?;
-    let gb = gpu_gb.download(&engine.gpu)?;
-    let desc = match job.device {
-        AnalysisDevice::Gpu => engine.descriptor(&gpu_gb, &job.analysis)?,
-        AnalysisDevice::Cpu => cpu::descriptor(&gb, &job.analysis)?,
+    let analyse = |scale: u32| -> Result<(GBuffer, Descriptor)> {
+        let camera = job.camera.frame(&points, w * scale, h * scale)?;
+        let gpu_gb = engine.gbuffer(&gpu_mesh, &camera)?;
+        let gb = gpu_gb.download(&engine.gpu)?;
+        let desc = match job.device.resolve(engine) {
+            AnalysisDevice::Cpu => cpu::descriptor(&gb, &job.analysis)?,
+            _ => engine.descriptor(&gpu_gb, &job.analysis)?,
+        };
+        Ok((gb, desc))
     };
-    export::write_png(&job.output, &curvature::render(&desc, &gb, &job.style))?;
+    let (gb, desc) = analyse(k)?;
+    let picture = view::downsample(&curvature::render(&desc, &gb, &job.style, k), k);
+    let mut files = vec![(job.output.as_path(), export::encode_png(&job.output, &picture)?)];
     if let Some(raw) = &job.raw {
-        // One job, one outcome: without its raw file the picture goes too.
-        export::write_raw(raw, &gb, &desc).inspect_err(|_| {
-            let _ = std::fs::remove_file(&job.output);
-        })?;
+        let (gb, desc) = if k == 1 { (gb, desc) } else { analyse(1)? };
+        files.push((raw.as_path(), export::encode_raw(raw, &gb, &desc)?));
     }
-    Ok((gb, desc))
+    export::write_files(&files)
 }

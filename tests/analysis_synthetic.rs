@@ -168,3 +168,26 @@ fn importance_keeps_detail_at_the_focus() {
         assert_eq!(at(3 * w / 4), 40.0, "{dev}: far from the focus, full scale");
     });
 }
+
+#[test]
+fn importance_map_image_sets_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("importance.png");
+    // White (important: finest detail) on the left, black on the right.
+    image::GrayImage::from_fn(64, 32, |x, _| image::Luma([if x < 32 { 255 } else { 0 }])).save(&path).unwrap();
+    let gb = sphere(N / 2, N / 2, 120.0);
+    let params = AnalysisParams {
+        iterations: Some(30),
+        importance: lightwarp::Importance::Map(path),
+        ..Default::default()
+    };
+    each_device(&gb, &params, |dev, d| {
+        let w = (N / 2) as usize;
+        let row = w * w / 2;
+        assert_eq!(d.edges[row + w / 4][3], 0.0, "{dev}: white keeps every detail");
+        assert_eq!(d.edges[row + 3 * w / 4][3], 30.0, "{dev}: black gets the full scale");
+    });
+    let missing = AnalysisParams { importance: lightwarp::Importance::Map("nope.png".into()), ..params };
+    let err = cpu::descriptor(&gb, &missing).unwrap_err().to_string();
+    assert!(err.contains("nope.png"), "{err}");
+}

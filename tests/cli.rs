@@ -98,6 +98,57 @@ fn curvature_writes_raw_channels() {
 }
 
 #[test]
+fn gpu_and_cpu_analysis_agree_and_supersampling_keeps_the_size() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut channels = Vec::new();
+    for device in ["gpu", "cpu"] {
+        let (png, exr) = (dir.path().join(format!("{device}.png")), dir.path().join(format!("{device}.exr")));
+        let out = lightwarp(&[
+            "curvature",
+            &data("fandisk.obj"),
+            "-o",
+            png.to_str().unwrap(),
+            "--raw",
+            exr.to_str().unwrap(),
+            "--size",
+            "150x100",
+            "--supersample",
+            "3",
+            "--analysis",
+            device,
+            "--elevation",
+            "30",
+        ]);
+        assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(image::open(&png).unwrap().to_rgba8().dimensions(), (150, 100));
+        let image = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
+        let layer = &image.layer_data[0];
+        let h = layer.channel_data.list.iter().find(|c| c.name.to_string() == "H").unwrap();
+        channels.push(h.sample_data.values_as_f32().collect::<Vec<f32>>());
+    }
+    let scale = channels[1].iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    let worst = channels[0].iter().zip(&channels[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    assert!(scale > 0.0 && worst < 1e-3 * scale, "GPU and CPU mean curvature differ by {worst} of {scale}");
+}
+
+#[test]
+fn a_failed_second_output_leaves_neither() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let exr = dir.path().join("no/such/dir/x.exr");
+    let out = lightwarp(&["curvature", "-o", png.to_str().unwrap(), "--raw", exr.to_str().unwrap(), "--size", "64x48"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(error_line(&out).contains("x.exr"));
+    assert!(files_in(dir.path()).is_empty(), "left {:?}", files_in(dir.path()));
+}
+
+#[test]
 fn info_names_the_adapter() {
     if !gpu_or_skip() {
         return;

@@ -41,8 +41,8 @@ pub struct GpuDescriptor {
     pub height: u32,
     /// (ws, wc, c, iterations) per pixel.
     pub edges: wgpu::Buffer,
-    /// Diffused gradient g (vec2 per pixel).
-    pub g: wgpu::Buffer,
+    /// Diffusion state after the last step: (gx, gy, c, count) per pixel.
+    pub state: wgpu::Buffer,
     /// (κu, κv, ux, uy) per pixel.
     pub curv: wgpu::Buffer,
 }
@@ -54,7 +54,10 @@ impl GpuDescriptor {
             width: self.width,
             height: self.height,
             edges: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.edges)?),
-            g: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.g)?),
+            g: bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&readback::read_buffer(gpu, &self.state)?)
+                .into_iter()
+                .map(|s| [s[0], s[1]])
+                .collect(),
             curv: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.curv)?),
         })
     }
@@ -162,17 +165,11 @@ impl AnalysisPasses {
             "edges",
             &[uniform(0, false), texture, storage(2, true), storage(3, false), storage(4, false)],
         );
-        let diffusion_layout = layout(
-            gpu,
-            "diffusion",
-            &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)],
-        );
+        let diffusion_layout =
+            layout(gpu, "diffusion", &[uniform(0, false), storage(1, true), storage(2, false)]);
         let step_layout = layout(gpu, "diffusion.step", &[uniform(0, true)]);
-        let hessian_layout = layout(
-            gpu,
-            "hessian",
-            &[uniform(0, false), storage(1, true), storage(2, true), storage(3, false)],
-        );
+        let hessian_layout =
+            layout(gpu, "hessian", &[uniform(0, false), storage(1, true), storage(2, false)]);
         AnalysisPasses {
             edges: pipeline(gpu, "edges", include_str!("../../shaders/edges.wgsl"), &[&edges_layout]),
             diffusion: pipeline(
@@ -227,7 +224,7 @@ impl AnalysisPasses {
             })
         };
         let edges = buffer("lightwarp.analysis.edges", 16);
-        let g = [buffer("lightwarp.analysis.g0", 8), buffer("lightwarp.analysis.g1", 8)];
+        let state = [buffer("lightwarp.analysis.state0", 16), buffer("lightwarp.analysis.state1", 16)];
         let curv = buffer("lightwarp.analysis.curv", 16);
         let steps = u.iterations;
         let step_data: Vec<u8> = (0..steps.max(1))
@@ -248,16 +245,15 @@ impl AnalysisPasses {
                 wgpu::BindingResource::TextureView(&gb_view),
                 imp_buf.as_entire_binding(),
                 edges.as_entire_binding(),
-                g[0].as_entire_binding(),
+                state[0].as_entire_binding(),
             ],
         );
         let ping_pong: Vec<wgpu::BindGroup> = (0..2)
             .map(|k| {
                 let r = [
                     params_buf.as_entire_binding(),
-                    edges.as_entire_binding(),
-                    g[k].as_entire_binding(),
-                    g[1 - k].as_entire_binding(),
+                    state[k].as_entire_binding(),
+                    state[1 - k].as_entire_binding(),
                 ];
                 bind(gpu, &self.diffusion_layout, &r)
             })
@@ -274,16 +270,11 @@ impl AnalysisPasses {
                 }),
             }],
         });
-        let final_g = (steps % 2) as usize;
+        let last = (steps % 2) as usize;
         let hessian_bind = bind(
             gpu,
             &self.hessian_layout,
-            &[
-                params_buf.as_entire_binding(),
-                edges.as_entire_binding(),
-                g[final_g].as_entire_binding(),
-                curv.as_entire_binding(),
-            ],
+            &[params_buf.as_entire_binding(), state[last].as_entire_binding(), curv.as_entire_binding()],
         );
         let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
         // diffusion.wgsl: each invocation walks a block of BLOCK.0 x BLOCK.1 pixels.
@@ -339,7 +330,7 @@ impl AnalysisPasses {
             width: w,
             height: h,
             edges,
-            g: g.into_iter().nth(final_g).expect("two buffers"),
+            state: state.into_iter().nth(last).expect("two buffers"),
             curv,
         })
     }

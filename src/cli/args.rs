@@ -125,9 +125,12 @@ pub struct CurvatureArgs {
     /// No black silhouettes and creases.
     #[arg(long)]
     pub no_lines: bool,
-    /// Run the analysis on the CPU twin instead of the GPU.
-    #[arg(long)]
-    pub cpu: bool,
+    /// Where the analysis runs: auto (the CPU twin on software adapters), gpu or cpu.
+    #[arg(long, default_value = "auto")]
+    pub analysis: String,
+    /// Anti-aliasing: samples per pixel along each axis (1 to 4).
+    #[arg(long, default_value_t = 2)]
+    pub supersample: u32,
 }
 
 /// `lightwarp bench`.
@@ -235,7 +238,8 @@ impl CurvatureArgs {
                 importance,
                 ..Default::default()
             },
-            device: if self.cpu { AnalysisDevice::Cpu } else { AnalysisDevice::Gpu },
+            device: self.analysis.parse::<AnalysisDevice>()?,
+            supersample: self.supersample,
             style: CurvatureStyle {
                 range: self.range,
                 background: self.background.parse::<Background>()?,

@@ -73,8 +73,20 @@ pub fn to_srgb8(v: f32) -> u8 {
     (s * 255.0 + 0.5) as u8
 }
 
-/// Renders the curvature view. `gb` gives coverage.
-pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle) -> RgbaImage {
+/// sRGB 8-bit to linear.
+pub fn from_srgb8(v: u8) -> f32 {
+    let s = v as f32 / 255.0;
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Renders the curvature view. `supersample` is how many pixels of `desc` make one output
+/// pixel along each axis: lines are widened to match, so they keep their width on output.
+pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> RgbaImage {
+    let ink = if style.lines { Some(ink(desc, supersample as i32 / 2)) } else { None };
     let mut img = RgbaImage::new(desc.width, desc.height);
     for (i, px) in img.pixels_mut().enumerate() {
         if !gb.covered(i) {
@@ -85,11 +97,31 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle) -> RgbaIm
             continue;
         }
         let mut c = diverging((desc.mean(i) / style.range).tanh());
-        if style.lines {
-            let ink = 1.0 - desc.ws(i).max(desc.wc(i));
-            c = c.map(|v| v * ink);
+        if let Some(ink) = &ink {
+            c = c.map(|v| v * (1.0 - ink[i]));
         }
         px.0 = [to_srgb8(c[0]), to_srgb8(c[1]), to_srgb8(c[2]), 255];
     }
     img
+}
+
+/// max(ws, wc), dilated by a square of `radius` pixels.
+fn ink(desc: &Descriptor, radius: i32) -> Vec<f32> {
+    let (w, h) = (desc.width as i32, desc.height as i32);
+    let weight = |i: usize| desc.ws(i).max(desc.wc(i));
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let mut m = 0.0f32;
+            for dy in -radius..=radius {
+                for dx in -radius..=radius {
+                    let (xx, yy) = (x + dx, y + dy);
+                    if xx >= 0 && yy >= 0 && xx < w && yy < h {
+                        m = m.max(weight((yy * w + xx) as usize));
+                    }
+                }
+            }
+            m
+        })
+        .collect()
 }

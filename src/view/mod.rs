@@ -3,3 +3,32 @@
 pub mod curvature;
 
 pub use curvature::{Background, CurvatureStyle};
+
+use image::RgbaImage;
+
+/// Box-filters an sRGB image rendered at `k`x resolution down to 1x, averaging in linear
+/// light with premultiplied alpha (so edges against transparency keep their colour).
+pub fn downsample(img: &RgbaImage, k: u32) -> RgbaImage {
+    if k <= 1 {
+        return img.clone();
+    }
+    let lut: Vec<f32> = (0..256).map(|v| curvature::from_srgb8(v as u8)).collect();
+    let (w, h) = (img.width() / k, img.height() / k);
+    RgbaImage::from_fn(w, h, |x, y| {
+        let mut sum = [0.0f32; 4];
+        for dy in 0..k {
+            for dx in 0..k {
+                let p = img.get_pixel(x * k + dx, y * k + dy).0;
+                let a = p[3] as f32 / 255.0;
+                for c in 0..3 {
+                    sum[c] += lut[p[c] as usize] * a;
+                }
+                sum[3] += a;
+            }
+        }
+        let n = (k * k) as f32;
+        let a = sum[3] / n;
+        let rgb = |c: usize| if a > 0.0 { curvature::to_srgb8(sum[c] / n / a) } else { 0 };
+        image::Rgba([rgb(0), rgb(1), rgb(2), (a * 255.0 + 0.5) as u8])
+    })
+}
