@@ -46,7 +46,7 @@ impl Engine {
         }
         // Largest single buffer: the descriptor's 16-byte texels.
         let bytes = width as u64 * height as u64 * 16;
-        let limit = self.gpu.device.limits().max_storage_buffer_binding_size as u64;
+        let limit = self.gpu.device.limits().max_storage_buffer_binding_size;
         if bytes > limit {
             return Err(Error::Invalid(format!(
                 "--size {width}x{height} needs {} MiB buffers, more than this adapter allows ({} MiB)",

@@ -22,7 +22,7 @@ fn both(e: &Engine, gb: &GBuffer, params: &AnalysisParams) -> [(String, Descript
 
 #[test]
 fn rasterized_plane_is_flat() {
-    let mesh = grid_mesh(8, 8, |u, v| {
+    let mesh = procedural::grid(8, 8, |u, v| {
         (Vec3::new(u * 3.0 - 1.5, v * 3.0 - 1.5, 0.3 * u - 0.2 * v), Vec3::new(-0.1, 0.0667, 1.0).normalize())
     });
     for e in engines() {
@@ -57,13 +57,7 @@ fn rasterized_paraboloid_matches_closed_form() {
             let gb = rasterize(e, &mesh, &ortho_front(N, N, h));
             let idx = select(N, N, |p| p.abs().max_element() < 230.0);
             for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
-                let (ku, kv) = (2.0 * a * h, 2.0 * b * h);
-                let eu = max_err(&idx, |i| d.ku(i), |_| ku, |_| ku);
-                let ev = max_err(&idx, |i| d.kv(i), |_| kv, |_| kv);
-                assert!(eu < 0.03 && ev < 0.03, "{dev} θ={theta_deg}: κu error {eu}, κv error {ev}");
-                let dir = Vec2::from_angle(theta);
-                let worst = idx.iter().map(|&i| axis_angle_deg(d.u(i), dir)).fold(0.0, f32::max);
-                assert!(worst < 3.0, "{dev} θ={theta_deg}: u off by {worst}°");
+                check_paraboloid(&dev, &d, &idx, (2.0 * a * h, 2.0 * b * h), theta);
             }
         }
     }
@@ -91,7 +85,7 @@ fn rasterized_sphere_matches_closed_form() {
 #[test]
 fn rasterized_cylinder_matches_closed_form() {
     let r = 0.7f32;
-    let mesh = grid_mesh(400, 8, |u, v| {
+    let mesh = procedural::grid(400, 8, |u, v| {
         let phi = u * PI;
         let n = Vec3::new(phi.cos(), 0.0, phi.sin());
         (Vec3::new(r * n.x, v * 3.0 - 1.5, r * n.z), n)
@@ -101,11 +95,7 @@ fn rasterized_cylinder_matches_closed_form() {
         let gb = rasterize(e, &mesh, &ortho_front(N, N, 2.0));
         let idx = select(N, N, |p| p.x.abs() < 0.8 * r_px && p.y.abs() < 200.0);
         for (dev, d) in both(e, &gb, &AnalysisParams::default()) {
-            let want_v = |i: usize| {
-                let x = pixel_pos(N, N, i).x;
-                let z = (r_px * r_px - x * x).sqrt();
-                -r_px * r_px / (z * z * z) * N as f32
-            };
+            let want_v = |i: usize| cylinder_kv(pixel_pos(N, N, i).x, r_px, N);
             let eu = max_err(&idx, |i| d.ku(i), |_| 0.0, |i| want_v(i).abs());
             let ev = max_err(&idx, |i| d.kv(i), want_v, |i| want_v(i).abs());
             assert!(eu < 0.03 && ev < 0.03, "{dev}: cylinder κu error {eu}, κv error {ev}");

@@ -53,11 +53,7 @@ fn cylinder_has_one_zero_curvature() {
     });
     let idx = select(N, N, |p| p.x.abs() < 0.8 * r && p.y.abs() < 200.0);
     each_device(&gb, &AnalysisParams::default(), |dev, d| {
-        let want_v = |i: usize| {
-            let x = pixel_pos(N, N, i).x;
-            let z = (r * r - x * x).sqrt();
-            -r * r / (z * z * z) * N as f32
-        };
+        let want_v = |i: usize| cylinder_kv(pixel_pos(N, N, i).x, r, N);
         // κu = 0: its error is measured against the other curvature.
         let eu = max_err(&idx, |i| d.ku(i), |_| 0.0, |i| want_v(i).abs());
         let ev = max_err(&idx, |i| d.kv(i), want_v, |i| want_v(i).abs());
@@ -76,14 +72,7 @@ fn rotated_paraboloid_gives_its_curvatures_and_directions() {
         let gb = paraboloid(N, N, a, b, theta);
         let idx = select(N, N, |p| p.abs().max_element() < 230.0);
         each_device(&gb, &AnalysisParams::default(), |dev, d| {
-            let (ku, kv) = (2.0 * a * N as f32, 2.0 * b * N as f32);
-            let eu = max_err(&idx, |i| d.ku(i), |_| ku, |_| ku);
-            let ev = max_err(&idx, |i| d.kv(i), |_| kv, |_| kv);
-            assert!(eu < 0.03 && ev < 0.03, "{dev} θ={theta_deg}: κu error {eu}, κv error {ev}");
-            let dir = Vec2::from_angle(theta);
-            let worst = idx.iter().map(|&i| axis_angle_deg(d.u(i), dir)).fold(0.0, f32::max);
-            assert!(worst < 3.0, "{dev} θ={theta_deg}: u off by {worst}°");
-            assert!(idx.iter().all(|&i| d.mean(i) > 0.0), "{dev}: a bowl facing the viewer is concave");
+            check_paraboloid(dev, d, &idx, (2.0 * a * N as f32, 2.0 * b * N as f32), theta);
         });
     }
 }
@@ -174,7 +163,9 @@ fn importance_map_image_sets_iterations() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("importance.png");
     // White (important: finest detail) on the left, black on the right.
-    image::GrayImage::from_fn(64, 32, |x, _| image::Luma([if x < 32 { 255 } else { 0 }])).save(&path).unwrap();
+    image::GrayImage::from_fn(64, 32, |x, _| image::Luma([if x < 32 { 255 } else { 0 }]))
+        .save(&path)
+        .unwrap();
     let gb = sphere(N / 2, N / 2, 120.0);
     let params = AnalysisParams {
         iterations: Some(30),

@@ -30,6 +30,19 @@ fn error_line(out: &Output) -> String {
     lines[0].to_string()
 }
 
+/// The channels of a lightwarp EXR by name, and its size.
+fn read_exr(path: &Path) -> (std::collections::HashMap<String, Vec<f32>>, (usize, usize)) {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let layer = &image.layer_data[0];
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    (channels, (layer.size.0, layer.size.1))
+}
+
 fn files_in(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
 }
@@ -79,21 +92,15 @@ fn curvature_writes_raw_channels() {
             "-30",
         ]);
         assert!(out.status.success(), "{backend}: {}", String::from_utf8_lossy(&out.stderr));
-        let image = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
-        let layer = &image.layer_data[0];
-        assert_eq!(layer.size, exr::prelude::Vec2(160, 120));
-        let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+        let (channels, size) = read_exr(&exr);
+        assert_eq!(size, (160, 120));
         for want in ["depth", "nx", "ny", "nz", "coverage", "ws", "wc", "ku", "kv", "ux", "uy", "H"] {
-            assert!(names.iter().any(|n| n == want), "{backend}: channel {want} missing from {names:?}");
+            assert!(channels.contains_key(want), "{backend}: channel {want} missing");
         }
-        let get = |name: &str| {
-            let c = layer.channel_data.list.iter().find(|c| c.name.to_string() == name).unwrap();
-            c.sample_data.values_as_f32().collect::<Vec<f32>>()
-        };
-        let (cov, ku, kv) = (get("coverage"), get("ku"), get("kv"));
+        let (cov, ku, kv) = (&channels["coverage"], &channels["ku"], &channels["kv"]);
         let covered = cov.iter().filter(|&&c| c == 1.0).count();
         assert!(covered > 3000, "{backend}: {covered} covered pixels");
-        assert!(ku.iter().zip(&kv).all(|(u, v)| u >= v), "{backend}: ku >= kv everywhere");
+        assert!(ku.iter().zip(kv).all(|(u, v)| u >= v), "{backend}: ku >= kv everywhere");
     }
 }
 
@@ -124,10 +131,7 @@ fn gpu_and_cpu_analysis_agree_and_supersampling_keeps_the_size() {
         ]);
         assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
         assert_eq!(image::open(&png).unwrap().to_rgba8().dimensions(), (150, 100));
-        let image = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
-        let layer = &image.layer_data[0];
-        let h = layer.channel_data.list.iter().find(|c| c.name.to_string() == "H").unwrap();
-        channels.push(h.sample_data.values_as_f32().collect::<Vec<f32>>());
+        channels.push(read_exr(&exr).0.remove("H").unwrap());
     }
     let scale = channels[1].iter().fold(0.0f32, |m, v| m.max(v.abs()));
     let worst = channels[0].iter().zip(&channels[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
@@ -142,7 +146,15 @@ fn a_failed_second_output_leaves_neither() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
     let exr = dir.path().join("no/such/dir/x.exr");
-    let out = lightwarp(&["curvature", "-o", png.to_str().unwrap(), "--raw", exr.to_str().unwrap(), "--size", "64x48"]);
+    let out = lightwarp(&[
+        "curvature",
+        "-o",
+        png.to_str().unwrap(),
+        "--raw",
+        exr.to_str().unwrap(),
+        "--size",
+        "64x48",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(error_line(&out).contains("x.exr"));
     assert!(files_in(dir.path()).is_empty(), "left {:?}", files_in(dir.path()));

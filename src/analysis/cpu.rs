@@ -101,11 +101,11 @@ fn diffuse_row(
         (yy >= 0 && (yy as usize) < h).then(|| yy as usize * w)
     };
     let (up, dn) = (row(-1), row(1));
-    for x in 0..w {
+    for (x, o) in out.iter_mut().enumerate() {
         let i = base + x;
         let (gp, cp) = (g[i], c[i]);
         if s >= n[i] || cp <= 0.0 {
-            out[x] = gp;
+            *o = gp;
             continue;
         }
         let mut sum = [0.0f32; 2];
@@ -127,7 +127,7 @@ fn diffuse_row(
         if let Some(r) = dn {
             flux(r + x);
         }
-        out[x] = [gp[0] + 0.25 * sum[0], gp[1] + 0.25 * sum[1]];
+        *o = [gp[0] + 0.25 * sum[0], gp[1] + 0.25 * sum[1]];
     }
 }
 

@@ -107,7 +107,7 @@ impl AnalysisParams {
             }
         }
         if let Importance::Focus { center, radius } = &self.importance {
-            if !center.is_finite() || !(*radius > 0.0 && radius.is_finite()) {
+            if !(center.is_finite() && *radius > 0.0 && radius.is_finite()) {
                 return Err(Error::Invalid("--focus needs finite X,Y and a positive --focus-radius".into()));
             }
         }

@@ -37,7 +37,7 @@ pub enum Command {
     ///   lightwarp curvature cow.obj --azimuth 60 --elevation 20 --scale 0.01
     ///   lightwarp curvature face.obj --focus 0.5,0.6 --focus-radius 0.2
     #[command(verbatim_doc_comment)]
-    Curvature(CurvatureArgs),
+    Curvature(Box<CurvatureArgs>),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).

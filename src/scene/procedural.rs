@@ -94,6 +94,30 @@ fn orient_outwards(mesh: &mut Mesh) {
     }
 }
 
+/// A grid of `nu` x `nv` quads from a parametrisation of [0, 1]² that returns each vertex's
+/// position and exact normal.
+pub fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
+    let mut mesh = Mesh::default();
+    let mut normals = Vec::new();
+    for j in 0..=nv {
+        for i in 0..=nu {
+            let (p, n) = f(i as f32 / nu as f32, j as f32 / nv as f32);
+            mesh.positions.push(p);
+            normals.push(n.normalize());
+        }
+    }
+    let row = nu + 1;
+    for j in 0..nv {
+        for i in 0..nu {
+            let v = j * row + i;
+            mesh.faces.push([v, v + 1, v + row + 1]);
+            mesh.faces.push([v, v + row + 1, v + row]);
+        }
+    }
+    mesh.normals = Some(normals);
+    mesh
+}
+
 /// A height field `z = height(x, y)` over `[-half, half]²` with `n` quads a side and
 /// exact vertex normals from `gradient`. Used by tests as an analytic surface.
 pub fn height_field(
@@ -102,26 +126,11 @@ pub fn height_field(
     height: impl Fn(Vec2) -> f32,
     gradient: impl Fn(Vec2) -> Vec2,
 ) -> Mesh {
-    let mut mesh = Mesh::default();
-    let mut normals = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let q = Vec2::new(i as f32, j as f32) / n as f32 * 2.0 * half - Vec2::splat(half);
-            mesh.positions.push(q.extend(height(q)));
-            let g = gradient(q);
-            normals.push(Vec3::new(-g.x, -g.y, 1.0).normalize());
-        }
-    }
-    let row = n + 1;
-    for j in 0..n {
-        for i in 0..n {
-            let v = j * row + i;
-            mesh.faces.push([v, v + 1, v + row + 1]);
-            mesh.faces.push([v, v + row + 1, v + row]);
-        }
-    }
-    mesh.normals = Some(normals);
-    mesh
+    grid(n, n, |u, v| {
+        let q = (Vec2::new(u, v) * 2.0 - Vec2::ONE) * half;
+        let g = gradient(q);
+        (q.extend(height(q)), Vec3::new(-g.x, -g.y, 1.0))
+    })
 }
 
 /// A UV sphere of radius `r` at `center` with exact normals (for silhouette tests).

@@ -99,27 +99,11 @@ pub fn mean_std(v: &[f32]) -> (f32, f32) {
     (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f32>() / n).sqrt())
 }
 
-/// A (nu x nv)-quad grid mesh from a parametrisation on [0,1]² returning position and normal.
-pub fn grid_mesh(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> lightwarp::scene::Mesh {
-    let mut mesh = lightwarp::scene::Mesh::default();
-    let mut normals = Vec::new();
-    for j in 0..=nv {
-        for i in 0..=nu {
-            let (p, n) = f(i as f32 / nu as f32, j as f32 / nv as f32);
-            mesh.positions.push(p);
-            normals.push(n);
-        }
-    }
-    let row = nu + 1;
-    for j in 0..nv {
-        for i in 0..nu {
-            let v = j * row + i;
-            mesh.faces.push([v, v + 1, v + row + 1]);
-            mesh.faces.push([v, v + row + 1, v + row]);
-        }
-    }
-    mesh.normals = Some(normals);
-    mesh
+/// Analytic κv of a cylinder of radius `r` pixels along y at column offset `x`, per image
+/// height `h` (its κu is 0).
+pub fn cylinder_kv(x: f32, r: f32, h: u32) -> f32 {
+    let z = (r * r - x * x).sqrt();
+    -r * r / (z * z * z) * h as f32
 }
 
 /// An orthographic camera looking down -z at the origin, `h` world units tall.
@@ -136,4 +120,17 @@ pub fn ortho_front(w: u32, h_px: u32, h: f32) -> lightwarp::scene::Camera {
 pub fn rasterize(e: &Engine, mesh: &lightwarp::scene::Mesh, cam: &lightwarp::scene::Camera) -> GBuffer {
     let m = e.upload_mesh(mesh, lightwarp::scene::NormalMode::default()).expect("upload");
     e.gbuffer(&m, cam).expect("gbuffer").download(&e.gpu).expect("download")
+}
+
+/// Asserts constant principal curvatures (ku, kv) within 3% and u within 3° of `theta` over
+/// `idx`: the rotated paraboloid's oracle.
+pub fn check_paraboloid(dev: &str, d: &Descriptor, idx: &[usize], (ku, kv): (f32, f32), theta: f32) {
+    let eu = max_err(idx, |i| d.ku(i), |_| ku, |_| ku);
+    let ev = max_err(idx, |i| d.kv(i), |_| kv, |_| kv);
+    let deg = theta.to_degrees();
+    assert!(eu < 0.03 && ev < 0.03, "{dev} θ={deg}: κu error {eu}, κv error {ev}");
+    let dir = Vec2::from_angle(theta);
+    let worst = idx.iter().map(|&i| axis_angle_deg(d.u(i), dir)).fold(0.0, f32::max);
+    assert!(worst < 3.0, "{dev} θ={deg}: u off by {worst}°");
+    assert!(idx.iter().all(|&i| d.mean(i) > 0.0), "{dev}: a bowl facing the viewer is concave");
 }
