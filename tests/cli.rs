@@ -161,6 +161,18 @@ fn a_failed_second_output_leaves_neither() {
 }
 
 #[test]
+fn no_adapter_says_how_to_install_one() {
+    let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
+        .arg("info")
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let line = error_line(&out);
+    assert!(line.contains("no GPU adapter") && line.contains("mesa-vulkan-drivers"), "{line}");
+}
+
+#[test]
 fn info_names_the_adapter() {
     if !gpu_or_skip() {
         return;

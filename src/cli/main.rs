@@ -32,6 +32,9 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Curvature(a) => {
             let job = a.job()?;
             let engine = engine(cli)?;
+            if cli.verbose {
+                eprintln!("lightwarp: analysis on the {:?}", job.device.resolve(&engine));
+            }
             pipeline::curvature(&engine, &job)?;
             if cli.verbose {
                 eprintln!("lightwarp: wrote {}", job.output.display());
