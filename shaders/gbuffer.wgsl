@@ -1,7 +1,8 @@
 // gbuffer: rasterizes the mesh into view-space unit normals and linear view depth,
 // packed bit-exact as f32 into an Rgba32Uint target (float32 targets are not renderable on
 // every backend, and 16-bit floats are too coarse for the depth gradient).
-// Cleared texels are all zero: depth 0 means "no surface".
+// Cleared texels are all zero: depth 0 means "no surface". A second target holds the linear
+// base colour (albedo) in Rgba16Float.
 
 struct Camera {
     view: mat4x4<f32>,
@@ -14,21 +15,28 @@ struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
     @location(1) pos: vec3<f32>,
+    @location(2) color: vec3<f32>,
+}
+
+struct FsOut {
+    @location(0) gbuf: vec4<u32>,
+    @location(1) albedo: vec4<f32>,
 }
 
 @vertex
-fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> VsOut {
+fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @location(2) color: vec3<f32>) -> VsOut {
     let p = cam.view * vec4<f32>(position, 1.0);
     var out: VsOut;
     out.clip = cam.proj * p;
     // The view transform is rigid, so it also maps normals.
     out.normal = (cam.view * vec4<f32>(normal, 0.0)).xyz;
     out.pos = p.xyz;
+    out.color = color;
     return out;
 }
 
 @fragment
-fn fs_main(in: VsOut) -> @location(0) vec4<u32> {
+fn fs_main(in: VsOut) -> FsOut {
     // Two-sided, and blind to the mesh's winding (OBJ files often have it inverted or mixed):
     // the triangle's own plane, from screen derivatives, faces the camera wherever it is
     // visible, and the shading normal is turned to the same side.
@@ -37,5 +45,8 @@ fn fs_main(in: VsOut) -> @location(0) vec4<u32> {
     plane = select(plane, -plane, dot(plane, to_camera) < 0.0);
     var n = normalize(in.normal);
     n = select(n, -n, dot(n, plane) < 0.0);
-    return bitcast<vec4<u32>>(vec4<f32>(n, -in.pos.z));
+    var out: FsOut;
+    out.gbuf = bitcast<vec4<u32>>(vec4<f32>(n, -in.pos.z));
+    out.albedo = vec4<f32>(in.color, 1.0);
+    return out;
 }

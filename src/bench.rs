@@ -40,7 +40,7 @@ fn ms(d: Duration) -> f64 {
 /// Runs the benchmark and returns a printable report.
 pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
     let mesh = procedural::sculpture(spec.detail);
-    let gpu_mesh = engine.upload_mesh(&mesh, NormalMode::default())?;
+    let gpu_mesh = engine.upload_mesh(&mesh, NormalMode::default(), None)?;
     let params = AnalysisParams { iterations: Some(spec.iterations), ..Default::default() };
     let mut out = String::new();
     let _ = writeln!(out, "adapter: {}", engine.gpu.describe());

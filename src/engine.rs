@@ -6,6 +6,8 @@ use crate::error::{Error, Result};
 use crate::gbuffer::{GBufferPass, GpuGBuffer, GpuMesh};
 use crate::gpu::{BackendChoice, Gpu};
 use crate::scene::{Camera, Mesh, NormalMode};
+use crate::shading::shade::ShadingPass;
+use crate::stylize::contrast::ContrastPass;
 
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
 pub const MAX_SIDE: u32 = 16384;
@@ -16,6 +18,10 @@ pub struct Engine {
     pub gpu: Gpu,
     gbuffer: GBufferPass,
     analysis: AnalysisPasses,
+    /// Eq. 2.
+    pub shading: ShadingPass,
+    /// Eq. 3.
+    pub contrast: ContrastPass,
 }
 
 impl Engine {
@@ -28,7 +34,9 @@ impl Engine {
     pub fn with_gpu(gpu: Gpu) -> Engine {
         let gbuffer = GBufferPass::new(&gpu);
         let analysis = AnalysisPasses::new(&gpu);
-        Engine { gpu, gbuffer, analysis }
+        let shading = ShadingPass::new(&gpu);
+        let contrast = ContrastPass::new(&gpu);
+        Engine { gpu, gbuffer, analysis, shading, contrast }
     }
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.
@@ -57,9 +65,14 @@ impl Engine {
         Ok(())
     }
 
-    /// Uploads a mesh for rendering.
-    pub fn upload_mesh(&self, mesh: &Mesh, normals: NormalMode) -> Result<GpuMesh> {
-        GpuMesh::upload(&self.gpu, mesh, normals)
+    /// Uploads a mesh for rendering; `color` overrides its base colour.
+    pub fn upload_mesh(
+        &self,
+        mesh: &Mesh,
+        normals: NormalMode,
+        color: Option<glam::Vec3>,
+    ) -> Result<GpuMesh> {
+        GpuMesh::upload(&self.gpu, mesh, normals, color)
     }
 
     /// Rasterizes the G-buffer.

@@ -13,6 +13,10 @@ use wgpu::util::DeviceExt;
 
 /// Texture format of the G-buffer on the GPU.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+/// Texture format of the albedo target (renderable on every backend).
+pub const ALBEDO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Base colour where a mesh has none and no `--color` is given (linear).
+pub const DEFAULT_ALBEDO: [f32; 3] = [0.8, 0.8, 0.8];
 
 /// A G-buffer on the CPU: `(nx, ny, nz, depth)` per pixel, row 0 at the top.
 #[derive(Clone, Debug)]
@@ -23,6 +27,8 @@ pub struct GBuffer {
     pub height: u32,
     /// View-space unit normal and linear view depth (0 = background), row-major.
     pub texels: Vec<[f32; 4]>,
+    /// Linear base colour (RGB, alpha 1 on the surface).
+    pub albedo: Vec<[f32; 4]>,
     /// World size of a pixel at depth `d` is `d * footprint.0 + footprint.1`.
     pub footprint: (f32, f32),
 }
@@ -30,7 +36,8 @@ pub struct GBuffer {
 impl GBuffer {
     /// An empty (all background) G-buffer.
     pub fn new(width: u32, height: u32, footprint: (f32, f32)) -> Self {
-        GBuffer { width, height, texels: vec![[0.0; 4]; (width * height) as usize], footprint }
+        let n = (width * height) as usize;
+        GBuffer { width, height, texels: vec![[0.0; 4]; n], albedo: vec![[0.0; 4]; n], footprint }
     }
 
     /// A G-buffer from a function of the pixel centre in view-plane pixel units: origin at
@@ -43,12 +50,13 @@ impl GBuffer {
         f: impl Fn(glam::Vec2) -> Option<(glam::Vec3, f32)>,
     ) -> Self {
         let mut gb = Self::new(width, height, footprint);
-        for (i, t) in gb.texels.iter_mut().enumerate() {
+        for (i, (t, a)) in gb.texels.iter_mut().zip(&mut gb.albedo).enumerate() {
             let (col, row) = ((i as u32 % width) as f32, (i as u32 / width) as f32);
             let p = glam::Vec2::new(col + 0.5 - width as f32 * 0.5, height as f32 * 0.5 - row - 0.5);
             if let Some((n, d)) = f(p) {
                 let n = n.normalize();
                 *t = [n.x, n.y, n.z, d];
+                *a = [DEFAULT_ALBEDO[0], DEFAULT_ALBEDO[1], DEFAULT_ALBEDO[2], 1.0];
             }
         }
         gb
@@ -64,6 +72,8 @@ impl GBuffer {
 pub struct GpuGBuffer {
     /// The `Rgba32Uint` texture.
     pub texture: wgpu::Texture,
+    /// The linear base colour, `Rgba16Float`.
+    pub albedo: wgpu::Texture,
     /// See [`GBuffer::footprint`].
     pub footprint: (f32, f32),
 }
@@ -80,20 +90,26 @@ impl GpuGBuffer {
     }
 
     fn create(gpu: &Gpu, width: u32, height: u32, footprint: (f32, f32)) -> Self {
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("lightwarp.gbuffer"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        GpuGBuffer { texture, footprint }
+        let target = |label, format| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            })
+        };
+        GpuGBuffer {
+            texture: target("lightwarp.gbuffer", FORMAT),
+            albedo: target("lightwarp.gbuffer.albedo", ALBEDO_FORMAT),
+            footprint,
+        }
     }
 
     /// Uploads a CPU G-buffer (synthetic inputs, normal maps).
@@ -115,10 +131,13 @@ impl GpuGBuffer {
     /// Reads the G-buffer back.
     pub fn download(&self, gpu: &Gpu) -> Result<GBuffer> {
         let bytes = readback::read_texture(gpu, &self.texture, 16)?;
+        let albedo: Vec<half::f16> =
+            bytemuck::pod_collect_to_vec(&readback::read_texture(gpu, &self.albedo, 8)?);
         Ok(GBuffer {
             width: self.width(),
             height: self.height(),
             texels: bytemuck::pod_collect_to_vec(&bytes),
+            albedo: albedo.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(f32::from)).collect(),
             footprint: self.footprint,
         })
     }
@@ -129,6 +148,7 @@ impl GpuGBuffer {
 struct Vertex {
     position: [f32; 3],
     normal: [f32; 3],
+    color: [f32; 3],
 }
 
 #[repr(C)]
@@ -145,15 +165,25 @@ pub struct GpuMesh {
 }
 
 impl GpuMesh {
-    /// Uploads `mesh` with normals made by `mode`.
-    pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode) -> Result<Self> {
+    /// Uploads `mesh` with normals made by `mode`. The base colour is `color` when given,
+    /// else the mesh's own (vertex colours or MTL Kd), else [`DEFAULT_ALBEDO`].
+    pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode, color: Option<glam::Vec3>) -> Result<Self> {
         let corner_n = normals::corner_normals(mesh, mode);
+        let fallback = color.unwrap_or(glam::Vec3::from(DEFAULT_ALBEDO));
+        let color_of = |i: usize| match (color, &mesh.colors) {
+            (None, Some(c)) if c[i].is_finite() => c[i],
+            _ => fallback,
+        };
         let vertices: Vec<Vertex> = mesh
             .faces
             .iter()
             .flatten()
             .zip(&corner_n)
-            .map(|(&i, n)| Vertex { position: mesh.positions[i as usize].to_array(), normal: n.to_array() })
+            .map(|(&i, n)| Vertex {
+                position: mesh.positions[i as usize].to_array(),
+                normal: n.to_array(),
+                color: color_of(i as usize).to_array(),
+            })
             .collect();
         let bytes = (vertices.len() * std::mem::size_of::<Vertex>()) as u64;
         if bytes > gpu.device.limits().max_buffer_size {
@@ -203,7 +233,7 @@ impl GBufferPass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("lightwarp.gbuffer"),
             layout: Some(&pipeline_layout),
@@ -230,11 +260,18 @@ impl GBufferPass {
                 module: &module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &[
+                    Some(wgpu::ColorTargetState {
+                        format: FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                    Some(wgpu::ColorTargetState {
+                        format: ALBEDO_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                ],
             }),
             multiview_mask: None,
             cache: None,
@@ -269,20 +306,13 @@ impl GBufferPass {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() }],
         });
         let color_view = out.texture.create_view(&Default::default());
+        let albedo_view = out.albedo.create_view(&Default::default());
         let depth_view = depth.create_view(&Default::default());
         let mut enc = device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("lightwarp.gbuffer"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[Some(clear_target(&color_view)), Some(clear_target(&albedo_view))],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
@@ -302,5 +332,17 @@ impl GBufferPass {
         }
         gpu.queue.submit([enc.finish()]);
         out
+    }
+}
+
+fn clear_target(view: &wgpu::TextureView) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            store: wgpu::StoreOp::Store,
+        },
     }
 }

@@ -25,7 +25,10 @@ pub mod gbuffer;
 pub mod gpu;
 pub mod pipeline;
 pub mod scene;
+pub mod shading;
+pub mod stylize;
 pub mod view;
+pub mod warping;
 
 pub use analysis::{AnalysisParams, Descriptor, Importance};
 pub use engine::Engine;

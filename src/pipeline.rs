@@ -1,11 +1,19 @@
-//! Whole jobs, as the CLI runs them: load → gbuffer → analysis → view → export.
+//! Whole jobs, as the CLI runs them: load → gbuffer → analysis → (shading → stylize) →
+//! view → export.
 
-use crate::analysis::{cpu, AnalysisParams, Descriptor};
+use crate::analysis::{cpu, AnalysisParams, Descriptor, GpuDescriptor};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::scene::{CameraSpec, Mesh, NormalMode};
-use crate::view::{self, curvature, CurvatureStyle};
+use crate::gbuffer::{GpuGBuffer, GpuMesh};
+use crate::gpu::readback;
+use crate::scene::{Camera, CameraSpec, Mesh, NormalMode, UpAxis};
+use crate::shading::shade::{GpuEnv, ShadeParams};
+use crate::shading::{Environment, Material};
+use crate::stylize::contrast;
+use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Tonemap};
 use crate::{export, GBuffer};
+use glam::{Mat3, Vec3};
+use image::RgbaImage;
 use std::path::{Path, PathBuf};
 
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
@@ -54,9 +62,9 @@ impl std::str::FromStr for AnalysisDevice {
     }
 }
 
-/// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
+/// What every rendering verb shares: the model, the camera, the image and the descriptor.
 #[derive(Clone, Debug)]
-pub struct CurvatureJob {
+pub struct ViewSpec {
     /// OBJ file; `None` renders the built-in bunny.
     pub model: Option<PathBuf>,
     /// How normals are made.
@@ -67,16 +75,76 @@ pub struct CurvatureJob {
     pub size: (u32, u32),
     /// Descriptor parameters.
     pub analysis: AnalysisParams,
-    /// Where it runs.
+    /// Where the analysis runs.
     pub device: AnalysisDevice,
-    /// Picture settings.
-    pub style: CurvatureStyle,
     /// Samples per pixel along each axis for the picture (anti-aliasing), 1 to 4.
     pub supersample: u32,
+    /// What lies behind the object.
+    pub background: Background,
+}
+
+/// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
+#[derive(Clone, Debug)]
+pub struct CurvatureJob {
+    /// Model, camera, image, descriptor.
+    pub view: ViewSpec,
+    /// Picture settings.
+    pub style: CurvatureStyle,
     /// The PNG.
     pub output: PathBuf,
     /// Optional float EXR of every buffer.
     pub raw: Option<PathBuf>,
+}
+
+/// Where the lighting comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EnvSource {
+    /// The built-in studio (key, fill and rim lights).
+    Studio,
+    /// The built-in sky with a sun.
+    Sky,
+    /// An equirectangular .hdr or .exr file.
+    File(PathBuf),
+}
+
+impl std::str::FromStr for EnvSource {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "studio" => EnvSource::Studio,
+            "sky" => EnvSource::Sky,
+            path => EnvSource::File(PathBuf::from(path)),
+        })
+    }
+}
+
+/// A warped-lighting render (Sections 5 and 6).
+#[derive(Clone, Debug)]
+pub struct RenderJob {
+    /// Model, camera, image, descriptor.
+    pub view: ViewSpec,
+    /// The environment.
+    pub env: EnvSource,
+    /// Rotation of the environment about the up axis, degrees.
+    pub env_rotate: f32,
+    /// Exposure in stops.
+    pub exposure: f32,
+    /// Number of pre-sampled lights.
+    pub lights: usize,
+    /// Warp magnitude α.
+    pub alpha: f32,
+    /// Eq. 3 contrast γ in [−1, 1].
+    pub gamma: f32,
+    /// The material.
+    pub material: Material,
+    /// Base colour override (linear RGB).
+    pub color: Option<Vec3>,
+    /// Unwarped | warped side by side.
+    pub compare: bool,
+    /// Tone mapping.
+    pub tonemap: Tonemap,
+    /// The PNG.
+    pub output: PathBuf,
 }
 
 /// Loads a mesh by extension.
@@ -108,47 +176,173 @@ pub fn check_output(output: &Path, expected_ext: &str, inputs: &[&Path]) -> Resu
     Ok(())
 }
 
+/// A loaded model on the GPU, ready to be viewed at any scale.
+struct Prepared {
+    mesh: GpuMesh,
+    points: Vec<Vec3>,
+}
+
+/// One analysed view: the G-buffer on both sides and the descriptor on both sides.
+struct Analysed {
+    gpu_gb: GpuGBuffer,
+    gb: GBuffer,
+    desc: Descriptor,
+    curv: wgpu::Buffer,
+    camera: Camera,
+}
+
+impl ViewSpec {
+    /// Everything that can be checked before any work: outputs, parameters, sizes.
+    fn check(&self, engine: &Engine, outputs: &[(&Path, &str)]) -> Result<()> {
+        let mut inputs: Vec<&Path> = self.model.iter().map(|p| p.as_path()).collect();
+        if let crate::Importance::Map(p) = &self.analysis.importance {
+            inputs.push(p);
+        }
+        for (out, ext) in outputs {
+            check_output(out, ext, &inputs)?;
+        }
+        self.analysis.check()?;
+        let k = self.supersample;
+        if !(1..=4).contains(&k) {
+            return Err(Error::Invalid(format!("--supersample {k} is out of range (1 to 4)")));
+        }
+        let (w, h) = self.size;
+        engine.check_size(w, h)?;
+        engine.check_size(w * k, h * k)
+    }
+
+    fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Prepared> {
+        let mesh = match &self.model {
+            Some(path) => load_mesh(path)?,
+            None => default_model()?,
+        };
+        Ok(Prepared {
+            points: mesh.referenced_positions(),
+            mesh: engine.upload_mesh(&mesh, self.normals, color)?,
+        })
+    }
+
+    /// G-buffer and descriptor at `scale` times the output size.
+    fn analyse(&self, engine: &Engine, prepared: &Prepared, scale: u32) -> Result<Analysed> {
+        let (w, h) = self.size;
+        let camera = self.camera.frame(&prepared.points, w * scale, h * scale)?;
+        let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
+        let gb = gpu_gb.download(&engine.gpu)?;
+        let (desc, curv) = match self.device.resolve(engine) {
+            AnalysisDevice::Cpu => {
+                let desc = cpu::descriptor(&gb, &self.analysis)?;
+                let curv = GpuDescriptor::upload_curv(&engine.gpu, &desc);
+                (desc, curv)
+            }
+            _ => {
+                let g = engine.analyse(&gpu_gb, &self.analysis, None)?;
+                (g.download(&engine.gpu)?, g.curv)
+            }
+        };
+        Ok(Analysed { gpu_gb, gb, desc, curv, camera })
+    }
+}
+
 /// Runs a curvature job: the PNG is rendered at `supersample`² samples per pixel and
 /// filtered down; the raw EXR holds the descriptor at the output size itself.
 pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
-    let mut inputs: Vec<&Path> = job.model.iter().map(|p| p.as_path()).collect();
-    if let crate::Importance::Map(p) = &job.analysis.importance {
-        inputs.push(p);
-    }
-    check_output(&job.output, "png", &inputs)?;
+    let v = &job.view;
+    let mut outputs = vec![(job.output.as_path(), "png")];
     if let Some(raw) = &job.raw {
-        check_output(raw, "exr", &inputs)?;
+        outputs.push((raw.as_path(), "exr"));
     }
-    job.analysis.check()?;
-    let k = job.supersample;
-    if !(1..=4).contains(&k) {
-        return Err(Error::Invalid(format!("--supersample {k} is out of range (1 to 4)")));
-    }
-    let (w, h) = job.size;
-    engine.check_size(w, h)?;
-    engine.check_size(w * k, h * k)?;
-    let mesh = match &job.model {
-        Some(path) => load_mesh(path)?,
-        None => default_model()?,
-    };
-    let points = mesh.referenced_positions();
-    let gpu_mesh = engine.upload_mesh(&mesh, job.normals)?;
-    let analyse = |scale: u32| -> Result<(GBuffer, Descriptor)> {
-        let camera = job.camera.frame(&points, w * scale, h * scale)?;
-        let gpu_gb = engine.gbuffer(&gpu_mesh, &camera)?;
-        let gb = gpu_gb.download(&engine.gpu)?;
-        let desc = match job.device.resolve(engine) {
-            AnalysisDevice::Cpu => cpu::descriptor(&gb, &job.analysis)?,
-            _ => engine.descriptor(&gpu_gb, &job.analysis)?,
-        };
-        Ok((gb, desc))
-    };
-    let (gb, desc) = analyse(k)?;
-    let picture = view::downsample(&curvature::render(&desc, &gb, &job.style, k), k);
+    v.check(engine, &outputs)?;
+    let prepared = v.prepare(engine, None)?;
+    let k = v.supersample;
+    let a = v.analyse(engine, &prepared, k)?;
+    let style = CurvatureStyle { background: v.background, ..job.style };
+    let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
     let mut files = vec![(job.output.as_path(), export::encode_png(&job.output, &picture)?)];
     if let Some(raw) = &job.raw {
-        let (gb, desc) = if k == 1 { (gb, desc) } else { analyse(1)? };
-        files.push((raw.as_path(), export::encode_raw(raw, &gb, &desc)?));
+        let a = if k == 1 { a } else { v.analyse(engine, &prepared, 1)? };
+        files.push((raw.as_path(), export::encode_raw(raw, &a.gb, &a.desc)?));
     }
     export::write_files(&files)
+}
+
+/// The environment frame from world space: the map's y axis is the model's up axis, and
+/// the map turns by `rotate` degrees about it.
+pub fn env_from_world(up: UpAxis, rotate: f32) -> Mat3 {
+    let axes = match up {
+        UpAxis::Y => Mat3::IDENTITY,
+        // World (x, y, z) with z up → environment (x, z, −y).
+        UpAxis::Z => Mat3::from_cols(Vec3::X, -Vec3::Z, Vec3::Y),
+    };
+    Mat3::from_rotation_y(-rotate.to_radians()) * axes
+}
+
+/// Loads (or builds) the environment, exposed; returns it and warnings for the user.
+pub fn load_env(source: &EnvSource, exposure: f32) -> Result<(Environment, Vec<String>)> {
+    let (mut env, warnings) = match source {
+        EnvSource::Studio => (Environment::studio(), vec![]),
+        EnvSource::Sky => (Environment::sky(), vec![]),
+        EnvSource::File(path) => {
+            let (env, bad) = Environment::load(path)?;
+            let w = (bad > 0)
+                .then(|| format!("{}: {bad} negative, NaN or infinite texels were clamped", path.display()))
+                .into_iter()
+                .collect();
+            (env, w)
+        }
+    };
+    if !exposure.is_finite() || exposure.abs() > 30.0 {
+        return Err(Error::Invalid(format!("--exposure {exposure} is out of range (-30 to 30 stops)")));
+    }
+    env.expose(exposure);
+    Ok((env, warnings))
+}
+
+impl RenderJob {
+    fn check(&self) -> Result<()> {
+        if !(self.alpha.is_finite() && (0.0..=100.0).contains(&self.alpha)) {
+            return Err(Error::Invalid(format!("--alpha {} is out of range (0 to 100)", self.alpha)));
+        }
+        contrast::check_gamma(self.gamma)?;
+        if !(1..=4096).contains(&self.lights) {
+            return Err(Error::Invalid(format!("--lights {} is out of range (1 to 4096)", self.lights)));
+        }
+        Ok(())
+    }
+}
+
+/// Runs a render job; returns warnings for the user (e.g. clamped environment texels).
+pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
+    let v = &job.view;
+    job.check()?;
+    let mut inputs_env = vec![];
+    if let EnvSource::File(p) = &job.env {
+        inputs_env.push(p.as_path());
+    }
+    check_output(&job.output, "png", &inputs_env)?;
+    v.check(engine, &[(job.output.as_path(), "png")])?;
+    let (env, warnings) = load_env(&job.env, job.exposure)?;
+    let lights = env.median_cut(job.lights);
+    let gpu_env = GpuEnv::upload(&engine.gpu, &env, &lights);
+    let prepared = v.prepare(engine, job.color)?;
+    let k = v.supersample;
+    let a = v.analyse(engine, &prepared, k)?;
+    let shade = |alpha: f32, gamma: f32| -> Result<RgbaImage> {
+        let params = ShadeParams::new(
+            alpha,
+            job.material,
+            &a.camera,
+            env_from_world(v.camera.up_axis, job.env_rotate),
+        );
+        let radiance = engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, &gpu_env, &params, None)?;
+        if gamma != 0.0 {
+            engine.contrast.run(&engine.gpu, &radiance, gamma, None);
+        }
+        let values: Vec<[f32; 4]> =
+            bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?);
+        Ok(view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k))
+    };
+    let warped = shade(job.alpha, job.gamma)?;
+    let picture = if job.compare { shaded::side_by_side(&shade(0.0, 0.0)?, &warped) } else { warped };
+    export::write_files(&[(job.output.as_path(), export::encode_png(&job.output, &picture)?)])?;
+    Ok(warnings)
 }

@@ -131,7 +131,7 @@ fn cube() -> Mesh {
         (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
     let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
     let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    Mesh { positions: p, faces, normals: None }
+    Mesh { positions: p, faces, ..Default::default() }
 }
 
 #[test]
@@ -140,7 +140,7 @@ fn cube_has_creases_at_edges_and_flat_faces() {
     let mesh = cube();
     let cam = spec.frame(&mesh.positions, 256, 256).unwrap();
     for e in engines() {
-        let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
+        let m = e.upload_mesh(&mesh, NormalMode::default(), None).unwrap();
         let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
         let d = gpu_descriptor(e, &gb, &AnalysisParams::default());
         let at = |p: Vec3| {
@@ -170,7 +170,7 @@ fn gpu_twin_matches_cpu_twin_on_a_real_view() {
         .frame(&mesh.positions, 320, 240)
         .unwrap();
     for e in engines() {
-        let m = e.upload_mesh(&mesh, NormalMode::default()).unwrap();
+        let m = e.upload_mesh(&mesh, NormalMode::default(), None).unwrap();
         let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
         let params = AnalysisParams { iterations: Some(20), ..Default::default() };
         let (g, c) = (gpu_descriptor(e, &gb, &params), cpu::descriptor(&gb, &params).unwrap());

@@ -4,6 +4,7 @@
 use super::{AnalysisParams, Descriptor};
 use crate::error::Result;
 use crate::gbuffer::GpuGBuffer;
+use crate::gpu::compute::{self, bind, storage, texture, uniform};
 use crate::gpu::{readback, timer::Timer, Gpu};
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
@@ -48,6 +49,15 @@ pub struct GpuDescriptor {
 }
 
 impl GpuDescriptor {
+    /// Uploads the curvature of a CPU descriptor, for the passes that read it (shading).
+    pub fn upload_curv(gpu: &Gpu, desc: &Descriptor) -> wgpu::Buffer {
+        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.analysis.curv"),
+            contents: bytemuck::cast_slice(&desc.curv),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        })
+    }
+
     /// Reads everything back.
     pub fn download(&self, gpu: &Gpu) -> Result<Descriptor> {
         Ok(Descriptor {
@@ -74,92 +84,23 @@ pub struct AnalysisPasses {
     hessian_layout: wgpu::BindGroupLayout,
 }
 
-fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn uniform(binding: u32, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: dynamic,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
 fn pipeline(
     gpu: &Gpu,
     name: &str,
     source: &str,
     layouts: &[&wgpu::BindGroupLayout],
 ) -> wgpu::ComputePipeline {
-    let label = format!("lightwarp.analysis.{name}");
-    let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(&label),
-        source: wgpu::ShaderSource::Wgsl(format!("{COMMON}\n{source}").into()),
-    });
-    let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
-    let layout = gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(&label),
-        bind_group_layouts: &layouts,
-        immediate_size: 0,
-    });
-    gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&label),
-        layout: Some(&layout),
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    })
+    compute::pipeline(gpu, &format!("lightwarp.analysis.{name}"), &format!("{COMMON}\n{source}"), layouts)
 }
 
 fn layout(gpu: &Gpu, name: &str, entries: &[wgpu::BindGroupLayoutEntry]) -> wgpu::BindGroupLayout {
-    gpu.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(&format!("lightwarp.analysis.{name}")),
-        entries,
-    })
-}
-
-fn bind(
-    gpu: &Gpu,
-    layout: &wgpu::BindGroupLayout,
-    resources: &[wgpu::BindingResource<'_>],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = resources
-        .iter()
-        .enumerate()
-        .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: r.clone() })
-        .collect();
-    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
+    compute::layout(gpu, &format!("lightwarp.analysis.{name}"), entries)
 }
 
 impl AnalysisPasses {
     /// Compiles the pipelines.
     pub fn new(gpu: &Gpu) -> Self {
-        let texture = wgpu::BindGroupLayoutEntry {
-            binding: 1,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Uint,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        let texture = texture(1, wgpu::TextureSampleType::Uint);
         let edges_layout = layout(
             gpu,
             "edges",

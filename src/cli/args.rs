@@ -3,9 +3,10 @@
 use clap::{Args, Parser, Subcommand};
 use glam::{Vec2, Vec3};
 use lightwarp::analysis::{AnalysisParams, Importance};
-use lightwarp::pipeline::{AnalysisDevice, CurvatureJob};
+use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, RenderJob, ViewSpec};
 use lightwarp::scene::{CameraSpec, NormalMode, UpAxis};
-use lightwarp::view::{Background, CurvatureStyle};
+use lightwarp::shading::Material;
+use lightwarp::view::{Background, CurvatureStyle, Tonemap};
 use lightwarp::{BackendChoice, Error, Result};
 use std::path::PathBuf;
 
@@ -38,6 +39,15 @@ pub enum Command {
     ///   lightwarp curvature face.obj --focus 0.5,0.6 --focus-radius 0.2
     #[command(verbatim_doc_comment)]
     Curvature(Box<CurvatureArgs>),
+    /// Shade the model under an environment whose light is warped by its curvature.
+    ///
+    /// Examples:
+    ///   lightwarp render                                   (the bunny, studio light, plastic)
+    ///   lightwarp render cow.obj --env courtyard.hdr --material glossy --alpha 1
+    ///   lightwarp render bunny.obj --gamma 0.5 --material diffuse --compare
+    ///   lightwarp render part.obj --material mirror --env sky --env-rotate 90
+    #[command(verbatim_doc_comment)]
+    Render(Box<RenderArgs>),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
@@ -79,17 +89,11 @@ pub struct CameraArgs {
     pub up: Option<String>,
 }
 
-/// `lightwarp curvature`.
+/// Model, camera, image and descriptor options shared by the rendering verbs.
 #[derive(Args, Debug)]
-pub struct CurvatureArgs {
+pub struct ViewArgs {
     /// OBJ mesh; without it, the built-in Stanford bunny.
     pub model: Option<PathBuf>,
-    /// Output PNG.
-    #[arg(short, long, default_value = "curvature.png")]
-    pub output: PathBuf,
-    /// Also write every buffer as float32 OpenEXR channels.
-    #[arg(long)]
-    pub raw: Option<PathBuf>,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
     pub size: String,
@@ -116,21 +120,74 @@ pub struct CurvatureArgs {
     /// Radius of the focus, as a fraction of the image height.
     #[arg(long, default_value_t = 0.25)]
     pub focus_radius: f32,
-    /// transparent, white, black or #rrggbb.
-    #[arg(long, default_value = "transparent")]
-    pub background: String,
-    /// |H| (per image height) at about three quarters of the colour scale.
-    #[arg(long, default_value_t = 8.0)]
-    pub range: f32,
-    /// No black silhouettes and creases.
-    #[arg(long)]
-    pub no_lines: bool,
     /// Where the analysis runs: auto (the CPU twin on software adapters), gpu or cpu.
     #[arg(long, default_value = "auto")]
     pub analysis: String,
     /// Anti-aliasing: samples per pixel along each axis (1 to 4).
     #[arg(long, default_value_t = 2)]
     pub supersample: u32,
+    /// transparent, white, black or #rrggbb.
+    #[arg(long, default_value = "transparent")]
+    pub background: String,
+}
+
+/// `lightwarp curvature`.
+#[derive(Args, Debug)]
+pub struct CurvatureArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Output PNG.
+    #[arg(short, long, default_value = "curvature.png")]
+    pub output: PathBuf,
+    /// Also write every buffer as float32 OpenEXR channels.
+    #[arg(long)]
+    pub raw: Option<PathBuf>,
+    /// |H| (per image height) at about three quarters of the colour scale.
+    #[arg(long, default_value_t = 8.0)]
+    pub range: f32,
+    /// No black silhouettes and creases.
+    #[arg(long)]
+    pub no_lines: bool,
+}
+
+/// `lightwarp render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Output PNG.
+    #[arg(short, long, default_value = "render.png")]
+    pub output: PathBuf,
+    /// Environment: studio, sky, or an equirectangular .hdr / .exr file.
+    #[arg(long, default_value = "studio")]
+    pub env: String,
+    /// Turn the environment about the up axis, degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub env_rotate: f32,
+    /// Exposure in stops.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub exposure: f32,
+    /// Pre-sampled environment lights (median cut).
+    #[arg(long, default_value_t = 54)]
+    pub lights: usize,
+    /// Warp magnitude α (0 turns warping off; curvatures are per image height).
+    #[arg(long, default_value_t = 0.2)]
+    pub alpha: f32,
+    /// Eq. 3 contrast γ in [-1, 1] (needs α > 0).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub gamma: f32,
+    /// diffuse, plastic, glossy, metal, brushed, mirror or glass.
+    #[arg(long, default_value = "plastic")]
+    pub material: String,
+    /// Base colour #rrggbb (sRGB); default: the mesh's own, else light grey.
+    #[arg(long)]
+    pub color: Option<String>,
+    /// Unwarped | warped side by side (Figure 9).
+    #[arg(long)]
+    pub compare: bool,
+    /// filmic or clamp.
+    #[arg(long, default_value = "filmic")]
+    pub tonemap: String,
 }
 
 /// `lightwarp bench`.
@@ -200,9 +257,9 @@ impl CameraArgs {
     }
 }
 
-impl CurvatureArgs {
-    /// The job the options describe.
-    pub fn job(&self) -> Result<CurvatureJob> {
+impl ViewArgs {
+    /// The view the options describe.
+    pub fn spec(&self) -> Result<ViewSpec> {
         let importance = match (&self.importance, &self.focus) {
             (Some(_), Some(_)) => {
                 return Err(Error::Invalid("--importance and --focus exclude each other".into()))
@@ -220,10 +277,7 @@ impl CurvatureArgs {
                 self.crease_angle
             )));
         }
-        if !(self.range > 0.0 && self.range.is_finite()) {
-            return Err(Error::Invalid(format!("--range {} must be positive", self.range)));
-        }
-        Ok(CurvatureJob {
+        Ok(ViewSpec {
             model: self.model.clone(),
             normals: if self.flat {
                 NormalMode::Flat
@@ -240,13 +294,51 @@ impl CurvatureArgs {
             },
             device: self.analysis.parse::<AnalysisDevice>()?,
             supersample: self.supersample,
-            style: CurvatureStyle {
-                range: self.range,
-                background: self.background.parse::<Background>()?,
-                lines: !self.no_lines,
-            },
+            background: self.background.parse::<Background>()?,
+        })
+    }
+}
+
+impl CurvatureArgs {
+    /// The job the options describe.
+    pub fn job(&self) -> Result<CurvatureJob> {
+        if !(self.range > 0.0 && self.range.is_finite()) {
+            return Err(Error::Invalid(format!("--range {} must be positive", self.range)));
+        }
+        let view = self.view.spec()?;
+        Ok(CurvatureJob {
+            style: CurvatureStyle { range: self.range, background: view.background, lines: !self.no_lines },
+            view,
             output: self.output.clone(),
             raw: self.raw.clone(),
+        })
+    }
+}
+
+/// Parses an sRGB "#rrggbb" colour into linear RGB.
+pub fn parse_color(s: &str) -> Result<Vec3> {
+    match s.parse::<Background>() {
+        Ok(Background::Color(c)) => Ok(Vec3::from(c.map(lightwarp::view::curvature::from_srgb8))),
+        _ => Err(Error::Invalid(format!("--color '{s}': expected #rrggbb, white or black"))),
+    }
+}
+
+impl RenderArgs {
+    /// The job the options describe.
+    pub fn job(&self) -> Result<RenderJob> {
+        Ok(RenderJob {
+            view: self.view.spec()?,
+            env: self.env.parse::<EnvSource>()?,
+            env_rotate: self.env_rotate,
+            exposure: self.exposure,
+            lights: self.lights,
+            alpha: self.alpha,
+            gamma: self.gamma,
+            material: Material::named(&self.material)?,
+            color: self.color.as_deref().map(parse_color).transpose()?,
+            compare: self.compare,
+            tonemap: self.tonemap.parse::<Tonemap>()?,
+            output: self.output.clone(),
         })
     }
 }

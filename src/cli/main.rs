@@ -33,9 +33,20 @@ fn run(cli: &Cli) -> Result<()> {
             let job = a.job()?;
             let engine = engine(cli)?;
             if cli.verbose {
-                eprintln!("lightwarp: analysis on the {:?}", job.device.resolve(&engine));
+                eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(&engine));
             }
             pipeline::curvature(&engine, &job)?;
+            if cli.verbose {
+                eprintln!("lightwarp: wrote {}", job.output.display());
+            }
+            Ok(())
+        }
+        Command::Render(a) => {
+            let job = a.job()?;
+            let engine = engine(cli)?;
+            for w in pipeline::render(&engine, &job)? {
+                eprintln!("lightwarp: warning: {w}");
+            }
             if cli.verbose {
                 eprintln!("lightwarp: wrote {}", job.output.display());
             }

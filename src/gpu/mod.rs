@@ -1,5 +1,6 @@
 //! The GPU side: adapter and device selection, and buffer/texture readback.
 
+pub mod compute;
 pub mod context;
 pub mod readback;
 pub mod timer;

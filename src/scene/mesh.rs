@@ -13,6 +13,8 @@ pub struct Mesh {
     pub faces: Vec<[u32; 3]>,
     /// Optional per-vertex normals from the file (same indexing as `positions`).
     pub normals: Option<Vec<Vec3>>,
+    /// Optional per-vertex linear RGB base colours (OBJ vertex colours, or MTL Kd).
+    pub colors: Option<Vec<Vec3>>,
 }
 
 impl Mesh {
@@ -29,21 +31,36 @@ impl Mesh {
         }
         let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
         let mut reader = std::io::BufReader::new(bytes);
-        // Materials are not needed by the descriptor: ignore MTL references.
-        let (models, _) =
-            tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default())).map_err(|e| {
+        // MTL files next to the OBJ give base colours (Kd); a missing one is no error.
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |p| tobj::load_mtl(dir.join(p)))
+            .map_err(|e| {
                 let text = String::from_utf8_lossy(bytes);
                 let at = first_bad_line(&text).map(|n| format!(" at line {n}")).unwrap_or_default();
                 Error::input(path, format!("malformed OBJ{at}: {e}"))
             })?;
+        let materials = materials.unwrap_or_default();
         let mut mesh = Mesh::default();
         let mut normals = Vec::new();
+        let mut colors = Vec::new();
+        let mut any_color = false;
         let mut all_have_normals = true;
         for model in &models {
             let m = &model.mesh;
             let base = mesh.positions.len() as u32;
-            mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
             let count = m.positions.len() / 3;
+            let kd = m.material_id.and_then(|k| materials.get(k)).and_then(|mat| mat.diffuse);
+            if m.vertex_color.len() == m.positions.len() {
+                // OBJ vertex colours are written in sRGB like any other picture colour.
+                colors.extend(
+                    m.vertex_color.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2]).map(srgb_to_linear)),
+                );
+                any_color = true;
+            } else {
+                any_color |= kd.is_some();
+                colors.resize(colors.len() + count, kd.map(Vec3::from).unwrap_or(Vec3::NAN));
+            }
+            mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
             if m.normals.len() == m.positions.len() && count > 0 {
                 normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
             } else {
@@ -56,6 +73,9 @@ impl Mesh {
         }
         if all_have_normals && !mesh.positions.is_empty() {
             mesh.normals = Some(normals);
+        }
+        if any_color {
+            mesh.colors = Some(colors);
         }
         mesh.validate(path)?;
         Ok(mesh)
@@ -82,6 +102,10 @@ impl Mesh {
         if self.faces.is_empty() {
             return Err(Error::input(path, "every face is degenerate (zero area)"));
         }
+        if let Some(c) = &mut self.colors {
+            // Parts without a colour (NaN) and out-of-range values: clamp; see GpuMesh.
+            c.iter_mut().filter(|c| c.is_finite()).for_each(|c| *c = c.clamp(Vec3::ZERO, Vec3::ONE));
+        }
         if let Some(nrm) = &self.normals {
             if nrm.iter().any(|v| !v.is_finite() || v.length_squared() == 0.0) {
                 self.normals = None; // unusable file normals: recompute them
@@ -100,6 +124,14 @@ impl Mesh {
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.faces.len()
+    }
+}
+
+fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
     }
 }
 

@@ -1,8 +1,11 @@
-//! **view**: pictures made from the descriptor.
+//! **view**: buffers turned into pictures: the curvature view of the descriptor, and the
+//! shaded view (tone mapping) of the radiance.
 
 pub mod curvature;
+pub mod shaded;
 
 pub use curvature::{Background, CurvatureStyle};
+pub use shaded::Tonemap;
 
 use image::RgbaImage;
 

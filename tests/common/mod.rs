@@ -118,7 +118,7 @@ pub fn ortho_front(w: u32, h_px: u32, h: f32) -> lightwarp::scene::Camera {
 
 /// Rasterizes `mesh` on `e` and returns the G-buffer read back.
 pub fn rasterize(e: &Engine, mesh: &lightwarp::scene::Mesh, cam: &lightwarp::scene::Camera) -> GBuffer {
-    let m = e.upload_mesh(mesh, lightwarp::scene::NormalMode::default()).expect("upload");
+    let m = e.upload_mesh(mesh, lightwarp::scene::NormalMode::default(), None).expect("upload");
     e.gbuffer(&m, cam).expect("gbuffer").download(&e.gpu).expect("download")
 }
 

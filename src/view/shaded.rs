@@ -1,0 +1,65 @@
+//! The shaded view: exposure, tone mapping and the sRGB transfer, once, at the end.
+
+use super::curvature::to_srgb8;
+use super::Background;
+use crate::error::{Error, Result};
+use crate::gbuffer::GBuffer;
+use image::RgbaImage;
+
+/// How radiance above 1 is brought into the picture.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tonemap {
+    /// A filmic curve (Narkowicz's ACES fit): soft highlights, no clipping.
+    #[default]
+    Filmic,
+    /// Clip at 1 (for exact, linear pictures).
+    Clamp,
+}
+
+impl std::str::FromStr for Tonemap {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "filmic" => Ok(Tonemap::Filmic),
+            "clamp" => Ok(Tonemap::Clamp),
+            _ => Err(Error::Invalid(format!("--tonemap '{s}': expected filmic or clamp"))),
+        }
+    }
+}
+
+impl Tonemap {
+    /// Maps one linear channel to [0, 1].
+    pub fn apply(self, x: f32) -> f32 {
+        let x = x.max(0.0);
+        match self {
+            Tonemap::Clamp => x.min(1.0),
+            Tonemap::Filmic => (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// Radiance ((r, g, b, ·) per pixel, linear) to an sRGB picture; background where `gb` has
+/// no surface.
+pub fn render(radiance: &[[f32; 4]], gb: &GBuffer, tonemap: Tonemap, background: Background) -> RgbaImage {
+    let mut img = RgbaImage::new(gb.width, gb.height);
+    for (i, px) in img.pixels_mut().enumerate() {
+        px.0 = if gb.covered(i) {
+            let c = radiance[i];
+            [to_srgb8(tonemap.apply(c[0])), to_srgb8(tonemap.apply(c[1])), to_srgb8(tonemap.apply(c[2])), 255]
+        } else {
+            match background {
+                Background::Transparent => [0; 4],
+                Background::Color([r, g, b]) => [r, g, b, 255],
+            }
+        };
+    }
+    img
+}
+
+/// Two pictures of the same height side by side (Figure 9's unwarped | warped).
+pub fn side_by_side(left: &RgbaImage, right: &RgbaImage) -> RgbaImage {
+    let mut out = RgbaImage::new(left.width() + right.width(), left.height().max(right.height()));
+    image::imageops::replace(&mut out, left, 0, 0);
+    image::imageops::replace(&mut out, right, left.width() as i64, 0);
+    out
+}
