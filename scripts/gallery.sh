@@ -11,4 +11,6 @@ lw curvature -o "$out/bunny.png" --size $size --background white
 lw curvature tests/data/fandisk.obj -o "$out/fandisk.png" --size $size --azimuth 40 --elevation 25 --background white
 lw curvature -o "$out/bunny-coarse.png" --size $size --scale 0.02 --background white
 lw curvature -o "$out/bunny-focus.png" --size $size --scale 0.02 --focus 0.3,0.35 --focus-radius 0.2 --background white
+lw render -o "$out/render-glossy.png" --size $size --env tests/data/courtyard_small.hdr --material glossy --alpha 0.3 --compare --background white
+lw render -o "$out/render-exaggerated.png" --size $size --material diffuse --alpha 0.3 --gamma 0.6 --compare --background white
 echo "gallery written to $out"

@@ -5,7 +5,10 @@
 use crate::analysis::{cpu, AnalysisParams, StageTimes};
 use crate::engine::Engine;
 use crate::error::Result;
+use crate::gpu::timer::Timer;
 use crate::scene::{procedural, CameraSpec, NormalMode};
+use crate::shading::shade::{GpuEnv, ShadeParams};
+use crate::shading::{Environment, Material};
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
@@ -52,6 +55,9 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
         spec.runs,
         rayon::current_num_threads()
     );
+    let studio = Environment::studio();
+    let env = GpuEnv::upload(&engine.gpu, &studio, &studio.median_cut(54));
+    let timer = Timer::new(&engine.gpu, 2);
     for &(w, h) in &spec.sizes {
         let camera = CameraSpec::default().frame(&mesh.positions, w, h)?;
         let mut rows = Rows::default();
@@ -62,6 +68,8 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let t_gbuffer = t.elapsed();
             let mut times = StageTimes::default();
             let desc = engine.analyse(&gb, &params, Some(&mut times))?;
+            let (t_shading, t_contrast) =
+                time_shading(engine, &gb, &desc.curv, &env, &camera, timer.as_ref())?;
             let t = Instant::now();
             let _ = desc.download(&engine.gpu)?;
             let t_readback = t.elapsed();
@@ -74,6 +82,8 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             for st in times.stages {
                 rows.add(&format!("gpu {}", st.name.trim_start_matches("lightwarp.")), st.wall, st.gpu);
             }
+            rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
+            rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
             for (name, d) in cpu_times {
                 rows.add(&format!("cpu {name}"), d, None);
@@ -92,16 +102,43 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             };
             let ts_text = if t.is_nan() { "-".to_string() } else { format!("{t:.2}") };
             let _ = writeln!(out, "  {name:<36} {m:9.2} {ts_text:>12}{per_iter}");
-            if name.starts_with("gpu analysis") {
+            if name.starts_with("gpu") && !name.contains("readback") {
                 gpu_total += m;
             } else if name.starts_with("cpu analysis") {
                 cpu_total += m;
             }
         }
-        let _ = writeln!(out, "  {:<36} {gpu_total:9.2}", "gpu analysis total (wall)");
+        let _ = writeln!(out, "  {:<36} {gpu_total:9.2}", "gpu frame total (wall, no readback)");
         let _ = writeln!(out, "  {:<36} {cpu_total:9.2}", "cpu analysis total");
     }
     Ok(out)
+}
+
+type Timed = (Duration, Option<Duration>);
+
+/// Wall and timestamp times of the shading pass and of Eq. 3 (each submitted alone).
+fn time_shading(
+    engine: &Engine,
+    gb: &crate::gbuffer::GpuGBuffer,
+    curv: &wgpu::Buffer,
+    env: &GpuEnv,
+    camera: &crate::scene::Camera,
+    timer: Option<&Timer>,
+) -> Result<(Timed, Timed)> {
+    let params = ShadeParams::new(0.2, Material::named("plastic")?, camera, glam::Mat3::IDENTITY);
+    let t = Instant::now();
+    let radiance = engine.shading.run(&engine.gpu, gb, curv, env, &params, timer.map(|t| (t, 0)))?;
+    engine.gpu.wait();
+    let t_shading = t.elapsed();
+    let t = Instant::now();
+    engine.contrast.run(&engine.gpu, &radiance, 0.5, timer.map(|t| (t, 1)));
+    engine.gpu.wait();
+    let t_contrast = t.elapsed();
+    let ts = match timer {
+        Some(t) => t.read(&engine.gpu, 2)?.into_iter().map(Some).collect(),
+        None => vec![None, None],
+    };
+    Ok(((t_shading, ts[0]), (t_contrast, ts[1])))
 }
 
 /// Samples per row name, in first-seen order: (name, wall times, timestamp times).

@@ -6,7 +6,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gbuffer::{GpuGBuffer, GpuMesh};
 use crate::gpu::readback;
-use crate::scene::{Camera, CameraSpec, Mesh, NormalMode, UpAxis};
+use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
@@ -69,6 +69,8 @@ pub struct ViewSpec {
     pub model: Option<PathBuf>,
     /// How normals are made.
     pub normals: NormalMode,
+    /// Loop subdivision of the mesh before rendering (creases kept).
+    pub subdivide: Subdivide,
     /// The camera.
     pub camera: CameraSpec,
     /// Image size in pixels.
@@ -215,6 +217,13 @@ impl ViewSpec {
         let mesh = match &self.model {
             Some(path) => load_mesh(path)?,
             None => default_model()?,
+        };
+        let mesh = match self.normals {
+            // Face normals ask for the facets: nothing to smooth.
+            NormalMode::Flat => mesh,
+            NormalMode::Auto { crease_angle } => {
+                subdivide::subdivide(&mesh, self.subdivide.levels(mesh.triangle_count()), crease_angle)
+            }
         };
         Ok(Prepared {
             points: mesh.referenced_positions(),

@@ -3,6 +3,7 @@
 
 mod common;
 
+use image::GenericImageView;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -265,4 +266,69 @@ fn an_input_is_never_overwritten() {
     assert_eq!(out.status.code(), Some(2));
     assert!(error_line(&out).contains("refusing to overwrite an input"));
     assert_eq!(std::fs::read(&target).unwrap(), b"v 0 0 0\n");
+}
+
+#[test]
+fn render_warps_real_environments_and_compares() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (env, material) in
+        [("studio_dwab.exr", "glossy"), ("courtyard_small.hdr", "mirror"), ("sky", "glass")]
+    {
+        let png = dir.path().join(format!("{material}.png"));
+        let env_arg = if env == "sky" { env.to_string() } else { data(env) };
+        let out = lightwarp(&[
+            "render",
+            &data("bunny.obj"),
+            "-o",
+            png.to_str().unwrap(),
+            "--env",
+            &env_arg,
+            "--material",
+            material,
+            "--size",
+            "120x90",
+            "--compare",
+            "--gamma",
+            "0.3",
+        ]);
+        assert!(out.status.success(), "{env}: {}", String::from_utf8_lossy(&out.stderr));
+        let img = image::open(&png).unwrap().to_rgba8();
+        assert_eq!(img.dimensions(), (240, 90), "unwarped | warped side by side");
+        let (left, right) = (img.view(0, 0, 120, 90).to_image(), img.view(120, 0, 120, 90).to_image());
+        assert_ne!(left.as_raw(), right.as_raw(), "{env}: warping changed nothing");
+        assert!(left.pixels().filter(|p| p.0[3] == 255).count() > 2000);
+    }
+}
+
+#[test]
+fn render_refuses_bad_environments_and_parameters() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let garbage = dir.path().join("garbage.hdr");
+    std::fs::write(&garbage, b"not an hdr").unwrap();
+    let png = dir.path().join("r.png");
+    let garbage_arg = garbage.to_str().unwrap().to_string();
+    for (args, problem) in [
+        (vec!["--env", garbage_arg.as_str()], "garbage.hdr"),
+        (vec!["--env", "nowhere.exr"], "nowhere.exr"),
+        (vec!["--env", "photo.jpg"], "unsupported environment format"),
+        (vec!["--alpha=-1"], "--alpha"),
+        (vec!["--gamma", "2"], "--gamma"),
+        (vec!["--material", "velvet"], "--material"),
+        (vec!["--lights", "0"], "--lights"),
+        (vec!["--color", "pink"], "--color"),
+    ] {
+        let mut all = vec!["render", "-o", png.to_str().unwrap(), "--size", "32x24"];
+        all.extend(args.iter().copied());
+        let out = lightwarp(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let line = error_line(&out);
+        assert!(line.contains(problem), "{args:?}: '{line}'");
+        assert!(files_in(dir.path()).len() == 1, "{args:?} left an output");
+    }
 }

@@ -4,7 +4,7 @@ use clap::{Args, Parser, Subcommand};
 use glam::{Vec2, Vec3};
 use lightwarp::analysis::{AnalysisParams, Importance};
 use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, RenderJob, ViewSpec};
-use lightwarp::scene::{CameraSpec, NormalMode, UpAxis};
+use lightwarp::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use lightwarp::shading::Material;
 use lightwarp::view::{Background, CurvatureStyle, Tonemap};
 use lightwarp::{BackendChoice, Error, Result};
@@ -105,6 +105,9 @@ pub struct ViewArgs {
     /// Mesh edges sharper than this (degrees) keep split normals, so they show as creases.
     #[arg(long, default_value_t = 60.0)]
     pub crease_angle: f32,
+    /// Loop subdivision levels, or auto (coarse meshes up to ~100k triangles).
+    #[arg(long, default_value = "auto")]
+    pub subdivide: String,
     /// Feature scale: the diffusion's blur radius as a fraction of the image height.
     #[arg(long, default_value_t = 0.005)]
     pub scale: f32,
@@ -204,6 +207,17 @@ pub struct BenchArgs {
     pub runs: usize,
 }
 
+/// Parses "auto" or a level count (0 to 4).
+pub fn parse_subdivide(s: &str) -> Result<Subdivide> {
+    match s {
+        "auto" => Ok(Subdivide::Auto),
+        n => match n.parse::<u32>() {
+            Ok(k) if k <= 4 => Ok(Subdivide::Levels(k)),
+            _ => Err(Error::Invalid(format!("--subdivide '{s}': expected auto or 0 to 4 levels"))),
+        },
+    }
+}
+
 /// Parses "WxH".
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     let bad = || Error::Invalid(format!("--size '{s}': expected WIDTHxHEIGHT, e.g. 800x600"));
@@ -284,6 +298,7 @@ impl ViewArgs {
             } else {
                 NormalMode::Auto { crease_angle: self.crease_angle }
             },
+            subdivide: parse_subdivide(&self.subdivide)?,
             camera: self.camera.spec()?,
             size: parse_size(&self.size)?,
             analysis: AnalysisParams {

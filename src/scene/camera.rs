@@ -145,7 +145,7 @@ impl CameraSpec {
             let d = -view.transform_point3(*p).z;
             (a.min(d), b.max(d))
         });
-        let pad = (zmax - zmin).max(1e-6) * 0.02;
+        let pad = ((zmax - zmin) * 0.02).max(zmax.abs() * 1e-3).max(1e-6);
         let far = zmax + pad;
         let near = (zmin - pad).max(far * 1e-4);
         let projection = match self.ortho {

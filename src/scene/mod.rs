@@ -4,7 +4,9 @@ pub mod camera;
 pub mod mesh;
 pub mod normals;
 pub mod procedural;
+pub mod subdivide;
 
 pub use camera::{Camera, CameraSpec, Projection, UpAxis};
 pub use mesh::Mesh;
 pub use normals::NormalMode;
+pub use subdivide::Subdivide;
