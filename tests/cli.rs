@@ -332,3 +332,42 @@ fn render_refuses_bad_environments_and_parameters() {
         assert!(files_in(dir.path()).len() == 1, "{args:?} left an output");
     }
 }
+
+#[test]
+fn clamped_environment_texels_give_one_warning() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let env = dir.path().join("nan.exr");
+    let mut r = vec![0.5f32; 32 * 16];
+    r[10] = f32::NAN;
+    r[11] = -1.0;
+    let bytes = lightwarp::export::encode_exr(
+        &env,
+        32,
+        16,
+        vec![("R", r), ("G", vec![0.5; 512]), ("B", vec![0.5; 512]), ("A", vec![1.0; 512])],
+    )
+    .unwrap();
+    std::fs::write(&env, bytes).unwrap();
+    let png = dir.path().join("w.png");
+    let out = lightwarp(&[
+        "render",
+        "--env",
+        env.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--size",
+        "48x36",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("lightwarp: warning:")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(
+        warnings[0].contains("nan.exr") && warnings[0].contains("2 negative, NaN or infinite"),
+        "{}",
+        warnings[0]
+    );
+}

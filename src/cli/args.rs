@@ -43,7 +43,7 @@ pub enum Command {
     ///
     /// Examples:
     ///   lightwarp render                                   (the bunny, studio light, plastic)
-    ///   lightwarp render cow.obj --env courtyard.hdr --material glossy --alpha 1
+    ///   lightwarp render cow.obj --env courtyard.hdr --material glossy --alpha 0.5
     ///   lightwarp render bunny.obj --gamma 0.5 --material diffuse --compare
     ///   lightwarp render part.obj --material mirror --env sky --env-rotate 90
     #[command(verbatim_doc_comment)]
