@@ -23,6 +23,7 @@ pub mod error;
 pub mod export;
 pub mod gbuffer;
 pub mod gpu;
+pub mod lines;
 pub mod pipeline;
 pub mod scene;
 pub mod shading;

@@ -1,0 +1,266 @@
+//! Line extraction from the G-buffer. Between every two 4-neighbour pixels the shared
+//! pixel side is a *crack*: a silhouette crack where coverage differs or depth jumps more
+//! than the normals explain, a crease crack where the normals turn by more than the crease
+//! angle. Cracks of one kind are chained into polylines at pixel corners (junctions split
+//! them, closed loops stay closed), smoothed to remove the pixel staircase, simplified
+//! (Douglas–Peucker) and short fragments dropped.
+
+use crate::gbuffer::GBuffer;
+use glam::Vec2;
+use std::collections::HashMap;
+
+/// What a line depicts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LineKind {
+    /// A depth discontinuity or the outline against the background.
+    Silhouette,
+    /// A normal discontinuity on a continuous surface.
+    Crease,
+}
+
+/// A polyline in picture pixels (x right, y down).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polyline {
+    /// Vertices; a closed loop does not repeat its first vertex.
+    pub points: Vec<Vec2>,
+    /// Whether the last vertex connects back to the first.
+    pub closed: bool,
+    /// Silhouette or crease.
+    pub kind: LineKind,
+}
+
+impl Polyline {
+    /// Length in pixels (closing segment included).
+    pub fn length(&self) -> f32 {
+        let open: f32 = self.points.windows(2).map(|w| w[0].distance(w[1])).sum();
+        let close = match (self.closed, self.points.first(), self.points.last()) {
+            (true, Some(a), Some(b)) => a.distance(*b),
+            _ => 0.0,
+        };
+        open + close
+    }
+}
+
+/// Line extraction settings.
+#[derive(Clone, Copy, Debug)]
+pub struct LineParams {
+    /// Normals turning by more than this (degrees) between neighbours make a crease.
+    pub crease_angle: f32,
+    /// A depth step counts as a silhouette when it exceeds `depth_jump` pixel footprints
+    /// beyond what the surface slopes of the two pixels predict.
+    pub depth_jump: f32,
+    /// Staircase smoothing iterations.
+    pub smoothing: u32,
+    /// Douglas–Peucker tolerance, pixels.
+    pub tolerance: f32,
+    /// Polylines shorter than this (pixels) are dropped.
+    pub min_length: f32,
+    /// Extract creases too.
+    pub creases: bool,
+}
+
+impl Default for LineParams {
+    fn default() -> Self {
+        LineParams {
+            crease_angle: 40.0,
+            depth_jump: 2.0,
+            smoothing: 4,
+            tolerance: 0.25,
+            min_length: 10.0,
+            creases: true,
+        }
+    }
+}
+
+/// Pixel corner (i, j) as one index in a (w + 1) x (h + 1) lattice.
+type Corner = u32;
+
+/// Extracts silhouette and crease polylines.
+pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
+    let cracks = cracks(gb, params);
+    let mut out = Vec::new();
+    for kind in [LineKind::Silhouette, LineKind::Crease] {
+        let edges: Vec<(Corner, Corner)> =
+            cracks.iter().filter(|c| c.2 == kind).map(|c| (c.0, c.1)).collect();
+        for chain in chain(&edges) {
+            let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| corner_pos(c, gb.width)).collect();
+            smooth(&mut points, chain.closed, params.smoothing);
+            let points = simplify(&points, chain.closed, params.tolerance);
+            let line = Polyline { points, closed: chain.closed, kind };
+            if line.length() >= params.min_length {
+                out.push(line);
+            }
+        }
+    }
+    out
+}
+
+fn corner_pos(c: Corner, w: u32) -> Vec2 {
+    Vec2::new((c % (w + 1)) as f32, (c / (w + 1)) as f32)
+}
+
+/// Every crack: its two corners and its kind.
+fn cracks(gb: &GBuffer, p: &LineParams) -> Vec<(Corner, Corner, LineKind)> {
+    let (w, h) = (gb.width, gb.height);
+    let corner = |i: u32, j: u32| j * (w + 1) + i;
+    let cos_crease = p.crease_angle.to_radians().cos();
+    let mut out = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            // Right neighbour: the crack is the vertical side at x + 1.
+            if x + 1 < w {
+                if let Some(kind) = classify(gb, i, i + 1, 0, cos_crease, p) {
+                    out.push((corner(x + 1, y), corner(x + 1, y + 1), kind));
+                }
+            }
+            // Lower neighbour: the horizontal side at y + 1.
+            if y + 1 < h {
+                if let Some(kind) = classify(gb, i, i + w as usize, 1, cos_crease, p) {
+                    out.push((corner(x, y + 1), corner(x + 1, y + 1), kind));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// What separates pixels `a` and `b` (neighbours along `axis`: 0 = x, 1 = y), if anything.
+fn classify(
+    gb: &GBuffer,
+    a: usize,
+    b: usize,
+    axis: usize,
+    cos_crease: f32,
+    p: &LineParams,
+) -> Option<LineKind> {
+    let (ta, tb) = (gb.texels[a], gb.texels[b]);
+    let (ca, cb) = (ta[3] > 0.0, tb[3] > 0.0);
+    if ca != cb {
+        return Some(LineKind::Silhouette);
+    }
+    if !ca {
+        return None;
+    }
+    let d = 0.5 * (ta[3] + tb[3]);
+    let footprint = d * gb.footprint.0 + gb.footprint.1;
+    let jump = (ta[3] - tb[3]).abs() / footprint;
+    // The depth change per pixel a surface of normal n has along this axis: |n_axis / nz|.
+    let slope = |t: [f32; 4]| (t[axis].abs() / t[2].max(0.05)).min(20.0);
+    if jump > p.depth_jump * (1.0 + 0.5 * (slope(ta) + slope(tb))) {
+        return Some(LineKind::Silhouette);
+    }
+    let cos = ta[0] * tb[0] + ta[1] * tb[1] + ta[2] * tb[2];
+    (p.creases && cos < cos_crease).then_some(LineKind::Crease)
+}
+
+struct Chain {
+    corners: Vec<Corner>,
+    closed: bool,
+}
+
+/// Chains edges into maximal paths through corners of degree 2; the rest are loops.
+fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
+    let mut adj: HashMap<Corner, Vec<usize>> = HashMap::new();
+    for (k, &(a, b)) in edges.iter().enumerate() {
+        adj.entry(a).or_default().push(k);
+        adj.entry(b).or_default().push(k);
+    }
+    let mut used = vec![false; edges.len()];
+    let other = |k: usize, c: Corner| if edges[k].0 == c { edges[k].1 } else { edges[k].0 };
+    let walk = |start: Corner, first: usize, used: &mut Vec<bool>| -> Vec<Corner> {
+        let (mut corners, mut at, mut k) = (vec![start], start, first);
+        loop {
+            used[k] = true;
+            at = other(k, at);
+            corners.push(at);
+            let next = adj[&at].iter().copied().find(|&e| !used[e]);
+            match next {
+                Some(e) if adj[&at].len() == 2 => k = e,
+                _ => return corners,
+            }
+        }
+    };
+    let mut out = Vec::new();
+    // Open chains start at ends and junctions (sorted for a deterministic result).
+    let mut starts: Vec<Corner> = adj.iter().filter(|(_, v)| v.len() != 2).map(|(&c, _)| c).collect();
+    starts.sort_unstable();
+    for c in starts {
+        for k in adj[&c].clone() {
+            if !used[k] {
+                out.push(Chain { corners: walk(c, k, &mut used), closed: false });
+            }
+        }
+    }
+    for k in 0..edges.len() {
+        if !used[k] {
+            let mut corners = walk(edges[k].0, k, &mut used);
+            let closed = corners.first() == corners.last();
+            if closed {
+                corners.pop();
+            }
+            out.push(Chain { corners, closed });
+        }
+    }
+    out
+}
+
+/// Laplacian smoothing with weight ½; open polylines keep their ends.
+fn smooth(points: &mut [Vec2], closed: bool, iterations: u32) {
+    let n = points.len();
+    if n < 3 {
+        return;
+    }
+    for _ in 0..iterations {
+        let prev = points.to_vec();
+        for i in 0..n {
+            if !closed && (i == 0 || i == n - 1) {
+                continue;
+            }
+            let (a, b) = (prev[(i + n - 1) % n], prev[(i + 1) % n]);
+            points[i] = prev[i] * 0.5 + (a + b) * 0.25;
+        }
+    }
+}
+
+/// Douglas–Peucker simplification; a closed loop is split at its two farthest-apart points.
+pub fn simplify(points: &[Vec2], closed: bool, tolerance: f32) -> Vec<Vec2> {
+    if points.len() < 3 {
+        return points.to_vec();
+    }
+    if closed {
+        let far = (1..points.len()).max_by(|&a, &b| {
+            points[0].distance_squared(points[a]).total_cmp(&points[0].distance_squared(points[b]))
+        });
+        let far = far.unwrap_or(1);
+        let mut first = douglas_peucker(&points[..=far], tolerance);
+        let mut second: Vec<Vec2> = points[far..].to_vec();
+        second.push(points[0]);
+        let second = douglas_peucker(&second, tolerance);
+        first.pop();
+        first.extend(&second[..second.len() - 1]);
+        return first;
+    }
+    douglas_peucker(points, tolerance)
+}
+
+fn douglas_peucker(points: &[Vec2], tolerance: f32) -> Vec<Vec2> {
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut stack = vec![(0, points.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let (pa, pb) = (points[a], points[b]);
+        let dir = (pb - pa).normalize_or_zero();
+        let dist = |p: Vec2| if dir == Vec2::ZERO { p.distance(pa) } else { (p - pa).perp_dot(dir).abs() };
+        let worst = (a + 1..b).map(|i| (i, dist(points[i]))).max_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((i, d)) = worst {
+            if d > tolerance {
+                keep[i] = true;
+                stack.push((a, i));
+                stack.push((i, b));
+            }
+        }
+    }
+    points.iter().zip(keep).filter_map(|(p, k)| k.then_some(*p)).collect()
+}

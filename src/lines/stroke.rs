@@ -1,0 +1,110 @@
+//! Stroking polylines with tiny-skia: anti-aliased, round caps and joins, composited over a
+//! picture with premultiplied alpha (a transparent background stays transparent).
+
+use super::{LineKind, Polyline};
+use crate::error::{Error, Result};
+use image::RgbaImage;
+use tiny_skia::{LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
+
+/// How lines are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineStyle {
+    /// Silhouette width in output pixels.
+    pub width: f32,
+    /// Crease width as a fraction of `width`.
+    pub crease_width: f32,
+    /// sRGB colour.
+    pub color: [u8; 3],
+    /// 0 to 1.
+    pub opacity: f32,
+}
+
+impl Default for LineStyle {
+    fn default() -> Self {
+        LineStyle { width: 1.6, crease_width: 0.7, color: [0, 0, 0], opacity: 1.0 }
+    }
+}
+
+impl LineStyle {
+    /// Checks ranges.
+    pub fn check(&self) -> Result<()> {
+        if !(self.width > 0.0 && self.width <= 100.0) {
+            return Err(Error::Invalid(format!(
+                "--line-width {} is out of range (0 to 100 pixels)",
+                self.width
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.opacity) {
+            return Err(Error::Invalid(format!("--line-opacity {} is out of range (0 to 1)", self.opacity)));
+        }
+        Ok(())
+    }
+
+    /// Stroke width of a line of `kind`.
+    pub fn width_of(&self, kind: LineKind) -> f32 {
+        match kind {
+            LineKind::Silhouette => self.width,
+            LineKind::Crease => self.width * self.crease_width,
+        }
+    }
+}
+
+/// A tiny-skia path of one polyline.
+pub fn path(line: &Polyline) -> Option<tiny_skia::Path> {
+    let mut pb = PathBuilder::new();
+    let (first, rest) = line.points.split_first()?;
+    pb.move_to(first.x, first.y);
+    for p in rest {
+        pb.line_to(p.x, p.y);
+    }
+    if line.closed {
+        pb.close();
+    }
+    pb.finish()
+}
+
+/// Draws `lines` over `img` (straight-alpha sRGB) and returns the result.
+pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> RgbaImage {
+    let (w, h) = img.dimensions();
+    let Some(mut pixmap) = Pixmap::new(w, h) else { return img.clone() };
+    // tiny-skia works in premultiplied RGBA.
+    for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(img.pixels()) {
+        let a = src.0[3] as u32;
+        dst.copy_from_slice(&[premul(src.0[0], a), premul(src.0[1], a), premul(src.0[2], a), a as u8]);
+    }
+    let mut paint = Paint { anti_alias: true, ..Default::default() };
+    let [r, g, b] = style.color;
+    paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
+    for line in lines {
+        let Some(p) = path(line) else { continue };
+        let stroke = Stroke {
+            width: style.width_of(line.kind),
+            line_cap: LineCap::Round,
+            line_join: LineJoin::Round,
+            ..Default::default()
+        };
+        pixmap.stroke_path(&p, &paint, &stroke, Transform::identity(), None);
+    }
+    let mut out = RgbaImage::new(w, h);
+    for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
+        let a = src[3] as u32;
+        let un = |c: u8| if a == 0 { 0 } else { ((c as u32 * 255 + a / 2) / a).min(255) as u8 };
+        dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
+    }
+    out
+}
+
+fn premul(c: u8, a: u32) -> u8 {
+    ((c as u32 * a + 127) / 255) as u8
+}
+
+/// Scales every point by `s` (lines found at a supersampled resolution, drawn at 1x).
+pub fn scaled(lines: Vec<Polyline>, s: f32) -> Vec<Polyline> {
+    lines
+        .into_iter()
+        .map(|mut l| {
+            l.points.iter_mut().for_each(|p| *p *= s);
+            l
+        })
+        .collect()
+}

@@ -1,0 +1,182 @@
+//! Line extraction, stroking and SVG against geometric truths: a sphere's outline is one
+//! closed loop of length 2πr, a cube shows its 9 visible edges, strokes sit on true edges,
+//! the SVG parses and rasterizes like the tiny-skia strokes.
+
+mod common;
+
+use common::*;
+use glam::{Vec2, Vec3};
+use lightwarp::lines::{self, stroke, svg, LineKind, LineParams, LineStyle, Polyline};
+use lightwarp::scene::{procedural, Camera, CameraSpec, Mesh, NormalMode};
+
+#[test]
+fn an_orthographic_sphere_has_one_closed_outline_of_length_two_pi_r() {
+    let mesh = procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400);
+    for e in engines() {
+        let gb = rasterize(e, &mesh, &ortho_front(512, 512, 2.0));
+        let found = lines::extract(&gb, &LineParams::default());
+        assert_eq!(found.len(), 1, "{}: {} lines", name(e), found.len());
+        let l = &found[0];
+        assert!(l.closed && l.kind == LineKind::Silhouette);
+        let want = 2.0 * std::f32::consts::PI * 0.8 * 256.0;
+        let err = (l.length() - want).abs() / want;
+        assert!(err < 0.02, "{}: outline {} px vs 2πr = {want} ({:.2}%)", name(e), l.length(), err * 100.0);
+        // Every vertex lies on the true circle (within a pixel).
+        let c = Vec2::splat(256.0);
+        assert!(l.points.iter().all(|p| (p.distance(c) - 0.8 * 256.0).abs() < 1.0));
+    }
+}
+
+fn cube() -> Mesh {
+    let p: Vec<Vec3> =
+        (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    Mesh { positions: p, faces, ..Default::default() }
+}
+
+fn cube_view(e: &lightwarp::Engine, size: u32) -> (lightwarp::GBuffer, Camera) {
+    let mesh = cube();
+    let cam = CameraSpec { azimuth: 35.0, elevation: 25.0, ortho: Some(None), ..Default::default() }
+        .frame(&mesh.positions, size, size)
+        .unwrap();
+    let m = e.upload_mesh(&mesh, NormalMode::default(), None).unwrap();
+    (e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap(), cam)
+}
+
+/// The 9 visible edges of the cube seen from the (+x, +y, +z) octant, projected.
+fn visible_edges(cam: &Camera) -> Vec<(Vec2, Vec2)> {
+    let v = |x: f32, y: f32, z: f32| cam.project(Vec3::new(x, y, z) * 0.5);
+    let c = v(1.0, 1.0, 1.0);
+    let mut edges = vec![(c, v(-1.0, 1.0, 1.0)), (c, v(1.0, -1.0, 1.0)), (c, v(1.0, 1.0, -1.0))];
+    let ring = [
+        v(-1.0, 1.0, 1.0),
+        v(-1.0, -1.0, 1.0),
+        v(1.0, -1.0, 1.0),
+        v(1.0, -1.0, -1.0),
+        v(1.0, 1.0, -1.0),
+        v(-1.0, 1.0, -1.0),
+    ];
+    for k in 0..6 {
+        edges.push((ring[k], ring[(k + 1) % 6]));
+    }
+    edges
+}
+
+fn seg_dist(p: Vec2, (a, b): (Vec2, Vec2)) -> f32 {
+    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+    p.distance(a + (b - a) * t)
+}
+
+#[test]
+fn a_cube_shows_its_nine_visible_edges() {
+    for e in engines() {
+        let (gb, cam) = cube_view(e, 256);
+        let found = lines::extract(&gb, &LineParams::default());
+        let outlines: Vec<&Polyline> = found.iter().filter(|l| l.kind == LineKind::Silhouette).collect();
+        let creases: Vec<&Polyline> = found.iter().filter(|l| l.kind == LineKind::Crease).collect();
+        assert_eq!(outlines.len(), 1, "{}: one outline loop", name(e));
+        assert!(outlines[0].closed);
+        assert_eq!(creases.len(), 3, "{}: three creases, got {}", name(e), creases.len());
+        let edges = visible_edges(&cam);
+        let corner = edges[0].0;
+        for c in &creases {
+            let (a, b) = (c.points[0], *c.points.last().unwrap());
+            let (near, far) = if a.distance(corner) < b.distance(corner) { (a, b) } else { (b, a) };
+            assert!(near.distance(corner) < 1.5, "{}: crease end {near} vs corner {corner}", name(e));
+            let on_outline = edges[3..].iter().map(|s| seg_dist(far, *s)).fold(f32::MAX, f32::min);
+            assert!(on_outline < 1.5, "{}: crease end {far} is {on_outline} px off the outline", name(e));
+        }
+        // Every outline vertex lies on one of the six outline edges.
+        for p in &outlines[0].points {
+            let d = edges[3..].iter().map(|s| seg_dist(*p, *s)).fold(f32::MAX, f32::min);
+            assert!(d < 1.5, "{}: outline vertex {p} is {d} px off", name(e));
+        }
+    }
+}
+
+#[test]
+fn stroked_pixels_lie_on_true_edges() {
+    for e in engines() {
+        let (gb, cam) = cube_view(e, 256);
+        let found = lines::extract(&gb, &LineParams::default());
+        let img = stroke::draw_over(&image::RgbaImage::new(256, 256), &found, &LineStyle::default());
+        let edges = visible_edges(&cam);
+        let (mut near, mut total) = (0, 0);
+        for (x, y, p) in img.enumerate_pixels() {
+            if p.0[3] > 127 {
+                total += 1;
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                near += (edges.iter().map(|s| seg_dist(c, *s)).fold(f32::MAX, f32::min) <= 1.5) as u32;
+            }
+        }
+        assert!(total > 500, "{}: {total} stroked pixels", name(e));
+        assert!(
+            near as f32 >= 0.95 * total as f32,
+            "{}: {near} of {total} stroked pixels on true edges",
+            name(e)
+        );
+        // Transparent background stays transparent away from the lines.
+        assert_eq!(img.get_pixel(2, 2).0[3], 0);
+    }
+}
+
+#[test]
+fn svg_parses_and_rasterizes_like_the_strokes() {
+    for e in engines() {
+        let (gb, _) = cube_view(e, 128);
+        let found = lines::extract(&gb, &LineParams::default());
+        let style = LineStyle::default();
+        let doc = svg::document(&found, &style, 128, 128, None);
+        let tree = resvg::usvg::Tree::from_str(&doc, &Default::default()).expect("the SVG parses");
+        let mut paths = 0;
+        count_paths(tree.root(), &mut paths);
+        assert_eq!(paths, found.len(), "{}: one path per polyline", name(e));
+        assert_eq!(doc.matches('Z').count(), found.iter().filter(|l| l.closed).count());
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(128, 128).unwrap();
+        resvg::render(&tree, resvg::tiny_skia::Transform::identity(), &mut pixmap.as_mut());
+        let ours = stroke::draw_over(&image::RgbaImage::new(128, 128), &found, &style);
+        let differ = pixmap
+            .data()
+            .chunks_exact(4)
+            .zip(ours.pixels())
+            .filter(|(a, b)| (a[3] as i32 - b.0[3] as i32).abs() > 64)
+            .count();
+        assert!(differ < 128 * 128 / 200, "{}: {differ} pixels differ between resvg and tiny-skia", name(e));
+    }
+}
+
+fn count_paths(g: &resvg::usvg::Group, n: &mut usize) {
+    for node in g.children() {
+        match node {
+            resvg::usvg::Node::Path(_) => *n += 1,
+            resvg::usvg::Node::Group(g) => count_paths(g, n),
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn a_watertight_mesh_has_closed_outlines_and_few_fragments() {
+    let mesh = lightwarp::pipeline::default_model().unwrap();
+    let mesh = lightwarp::scene::subdivide::subdivide(&mesh, 1, 60.0);
+    let cam = CameraSpec { azimuth: 30.0, ..Default::default() }.frame(&mesh.positions, 400, 300).unwrap();
+    for e in engines() {
+        let m = e.upload_mesh(&mesh, NormalMode::default(), None).unwrap();
+        let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
+        let found = lines::extract(&gb, &LineParams::default());
+        // The outline against the background: cracks between covered and empty pixels only.
+        let outline = lines::extract(
+            &gb,
+            &LineParams { depth_jump: f32::INFINITY, creases: false, ..Default::default() },
+        );
+        assert!(!outline.is_empty() && outline.iter().all(|l| l.closed), "{}: open outline", name(e));
+        let short = found.iter().filter(|l| l.length() < 10.0).count();
+        assert!(
+            (short as f32) < 0.05 * found.len() as f32,
+            "{}: {short} of {} paths under 10 px",
+            name(e),
+            found.len()
+        );
+    }
+}
