@@ -6,6 +6,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gbuffer::{GpuGBuffer, GpuMesh};
 use crate::gpu::readback;
+use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
@@ -83,6 +84,21 @@ pub struct ViewSpec {
     pub supersample: u32,
     /// What lies behind the object.
     pub background: Background,
+    /// Silhouette and crease lines.
+    pub lines: LineOverlay,
+}
+
+/// Vector lines over the picture, and/or beside it as SVG.
+#[derive(Clone, Debug, Default)]
+pub struct LineOverlay {
+    /// Stroke the lines over the picture.
+    pub draw: bool,
+    /// Extraction settings (in output pixels).
+    pub params: LineParams,
+    /// Stroke style.
+    pub style: LineStyle,
+    /// Also write the lines as SVG here.
+    pub svg: Option<PathBuf>,
 }
 
 /// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
@@ -164,10 +180,12 @@ fn extension(path: &Path) -> String {
     path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
 }
 
-/// Refuses an output that would overwrite an input, or has the wrong extension.
-pub fn check_output(output: &Path, expected_ext: &str, inputs: &[&Path]) -> Result<()> {
-    if extension(output) != expected_ext {
-        return Err(Error::input(output, format!("the output must be a .{expected_ext} file")));
+/// Refuses an output that would overwrite an input, or has the wrong extension
+/// (`expected` lists the accepted ones, separated by `|`).
+pub fn check_output(output: &Path, expected: &str, inputs: &[&Path]) -> Result<()> {
+    if !expected.split('|').any(|e| extension(output) == e) {
+        let list = expected.split('|').map(|e| format!(".{e}")).collect::<Vec<_>>().join(" or ");
+        return Err(Error::input(output, format!("the output must be a {list} file")));
     }
     let out = std::fs::canonicalize(output).ok();
     for input in inputs {
@@ -203,6 +221,10 @@ impl ViewSpec {
         for (out, ext) in outputs {
             check_output(out, ext, &inputs)?;
         }
+        if let Some(svg) = &self.lines.svg {
+            check_output(svg, "svg", &inputs)?;
+        }
+        self.lines.style.check()?;
         self.analysis.check()?;
         let k = self.supersample;
         if !(1..=4).contains(&k) {
@@ -231,6 +253,50 @@ impl ViewSpec {
         })
     }
 
+    /// Lines found in a G-buffer rendered at `k` times the output size, in output pixels.
+    fn find_lines(&self, gb: &GBuffer) -> Vec<Polyline> {
+        let k = self.supersample as f32;
+        let p = &self.lines.params;
+        let params = LineParams { tolerance: p.tolerance * k, min_length: p.min_length * k, ..*p };
+        stroke::scaled(lines::extract(gb, &params), 1.0 / k)
+    }
+
+    /// Strokes the lines over `picture` when asked to.
+    fn overlay(&self, picture: RgbaImage, lines: &[Polyline]) -> RgbaImage {
+        if self.lines.draw {
+            stroke::draw_over(&picture, lines, &self.lines.style)
+        } else {
+            picture
+        }
+    }
+
+    /// The files a picture makes: `output` as PNG (lines stroked in when asked), or as SVG
+    /// (the picture embedded, lines as paths), and the lines-only SVG beside it if asked.
+    fn picture_files<'a>(
+        &'a self,
+        output: &'a Path,
+        picture: RgbaImage,
+        lines: &[Polyline],
+    ) -> Result<Vec<(&'a Path, Vec<u8>)>> {
+        let (w, h) = picture.dimensions();
+        let mut files = Vec::new();
+        if extension(output) == "svg" {
+            let png = export::encode_png(output, &picture)?;
+            files.push((output, svg::document(lines, &self.lines.style, w, h, Some(&png)).into_bytes()));
+        } else {
+            files.push((output, export::encode_png(output, &self.overlay(picture, lines))?));
+        }
+        if let Some(path) = &self.lines.svg {
+            files.push((path.as_path(), svg::document(lines, &self.lines.style, w, h, None).into_bytes()));
+        }
+        Ok(files)
+    }
+
+    /// Whether any output needs the lines.
+    fn wants_lines(&self, output: &Path) -> bool {
+        self.lines.draw || self.lines.svg.is_some() || extension(output) == "svg"
+    }
+
     /// G-buffer and descriptor at `scale` times the output size.
     fn analyse(&self, engine: &Engine, prepared: &Prepared, scale: u32) -> Result<Analysed> {
         let (w, h) = self.size;
@@ -256,7 +322,7 @@ impl ViewSpec {
 /// filtered down; the raw EXR holds the descriptor at the output size itself.
 pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
     let v = &job.view;
-    let mut outputs = vec![(job.output.as_path(), "png")];
+    let mut outputs = vec![(job.output.as_path(), "png|svg")];
     if let Some(raw) = &job.raw {
         outputs.push((raw.as_path(), "exr"));
     }
@@ -266,7 +332,8 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
     let a = v.analyse(engine, &prepared, k)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
-    let mut files = vec![(job.output.as_path(), export::encode_png(&job.output, &picture)?)];
+    let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
+    let mut files = v.picture_files(&job.output, picture, &lines)?;
     if let Some(raw) = &job.raw {
         let a = if k == 1 { a } else { v.analyse(engine, &prepared, 1)? };
         files.push((raw.as_path(), export::encode_raw(raw, &a.gb, &a.desc)?));
@@ -327,14 +394,18 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     if let EnvSource::File(p) = &job.env {
         inputs_env.push(p.as_path());
     }
-    check_output(&job.output, "png", &inputs_env)?;
-    v.check(engine, &[(job.output.as_path(), "png")])?;
+    check_output(&job.output, "png|svg", &inputs_env)?;
+    v.check(engine, &[(job.output.as_path(), "png|svg")])?;
+    if job.compare && extension(&job.output) == "svg" {
+        return Err(Error::input(&job.output, "--compare writes a PNG, not an SVG"));
+    }
     let (env, warnings) = load_env(&job.env, job.exposure)?;
     let lights = env.median_cut(job.lights);
     let gpu_env = GpuEnv::upload(&engine.gpu, &env, &lights);
     let prepared = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let a = v.analyse(engine, &prepared, k)?;
+    let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
     let shade = |alpha: f32, gamma: f32| -> Result<RgbaImage> {
         let params = ShadeParams::new(
             alpha,
@@ -351,7 +422,34 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
         Ok(view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k))
     };
     let warped = shade(job.alpha, job.gamma)?;
-    let picture = if job.compare { shaded::side_by_side(&shade(0.0, 0.0)?, &warped) } else { warped };
-    export::write_files(&[(job.output.as_path(), export::encode_png(&job.output, &picture)?)])?;
+    let files = if job.compare {
+        let pair = shaded::side_by_side(&v.overlay(shade(0.0, 0.0)?, &lines), &v.overlay(warped, &lines));
+        vec![(job.output.as_path(), export::encode_png(&job.output, &pair)?)]
+    } else {
+        v.picture_files(&job.output, warped, &lines)?
+    };
+    export::write_files(&files)?;
     Ok(warnings)
+}
+
+/// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
+pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
+    v.check(engine, &[(output, "png|svg")])?;
+    let prepared = v.prepare(engine, None)?;
+    let (w, h) = v.size;
+    let k = v.supersample;
+    let camera = v.camera.frame(&prepared.points, w * k, h * k)?;
+    let gb = engine.gbuffer(&prepared.mesh, &camera)?.download(&engine.gpu)?;
+    let lines = v.find_lines(&gb);
+    let fill = match v.background {
+        Background::Transparent => [0; 4],
+        Background::Color([r, g, b]) => [r, g, b, 255],
+    };
+    let files = if extension(output) == "svg" {
+        vec![(output, svg::document(&lines, &v.lines.style, w, h, None).into_bytes())]
+    } else {
+        let canvas = RgbaImage::from_pixel(w, h, image::Rgba(fill));
+        vec![(output, export::encode_png(output, &stroke::draw_over(&canvas, &lines, &v.lines.style))?)]
+    };
+    export::write_files(&files)
 }

@@ -3,7 +3,8 @@
 use clap::{Args, Parser, Subcommand};
 use glam::{Vec2, Vec3};
 use lightwarp::analysis::{AnalysisParams, Importance};
-use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, RenderJob, ViewSpec};
+use lightwarp::lines::{LineParams, LineStyle};
+use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
 use lightwarp::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use lightwarp::shading::Material;
 use lightwarp::view::{Background, CurvatureStyle, Tonemap};
@@ -48,6 +49,13 @@ pub enum Command {
     ///   lightwarp render part.obj --material mirror --env sky --env-rotate 90
     #[command(verbatim_doc_comment)]
     Render(Box<RenderArgs>),
+    /// Silhouettes and creases only, as vector polylines: PNG or SVG by extension.
+    ///
+    /// Examples:
+    ///   lightwarp lines fandisk.obj -o fandisk.svg
+    ///   lightwarp lines bunny.obj -o bunny.png --background white --line-width 2
+    #[command(verbatim_doc_comment)]
+    Lines(Box<LinesArgs>),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
@@ -132,6 +140,24 @@ pub struct ViewArgs {
     /// transparent, white, black or #rrggbb.
     #[arg(long, default_value = "transparent")]
     pub background: String,
+    /// Stroke silhouette and crease lines over the picture.
+    #[arg(long)]
+    pub lines: bool,
+    /// Silhouette line width in pixels (creases are 0.7 of it).
+    #[arg(long, default_value_t = 1.6)]
+    pub line_width: f32,
+    /// Line colour: #rrggbb, white or black.
+    #[arg(long, default_value = "black")]
+    pub line_color: String,
+    /// Line opacity, 0 to 1.
+    #[arg(long, default_value_t = 1.0)]
+    pub line_opacity: f32,
+    /// Normals turning by more than this (degrees) between pixels draw a crease line.
+    #[arg(long, default_value_t = 40.0)]
+    pub line_crease_angle: f32,
+    /// Also write the lines as SVG paths to this file.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
 }
 
 /// `lightwarp curvature`.
@@ -191,6 +217,16 @@ pub struct RenderArgs {
     /// filmic or clamp.
     #[arg(long, default_value = "filmic")]
     pub tonemap: String,
+}
+
+/// `lightwarp lines`.
+#[derive(Args, Debug)]
+pub struct LinesArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Output PNG or SVG.
+    #[arg(short, long, default_value = "lines.svg")]
+    pub output: PathBuf,
 }
 
 /// `lightwarp bench`.
@@ -310,6 +346,36 @@ impl ViewArgs {
             device: self.analysis.parse::<AnalysisDevice>()?,
             supersample: self.supersample,
             background: self.background.parse::<Background>()?,
+            lines: self.line_overlay()?,
+        })
+    }
+
+    fn line_overlay(&self) -> Result<LineOverlay> {
+        let color = match self.line_color.parse::<Background>() {
+            Ok(Background::Color(c)) => c,
+            _ => {
+                return Err(Error::Invalid(format!(
+                    "--line-color '{}': expected #rrggbb, white or black",
+                    self.line_color
+                )))
+            }
+        };
+        if !(0.0..=180.0).contains(&self.line_crease_angle) {
+            return Err(Error::Invalid(format!(
+                "--line-crease-angle {} is out of range (0 to 180)",
+                self.line_crease_angle
+            )));
+        }
+        Ok(LineOverlay {
+            draw: self.lines,
+            params: LineParams { crease_angle: self.line_crease_angle, ..Default::default() },
+            style: LineStyle {
+                width: self.line_width,
+                color,
+                opacity: self.line_opacity,
+                ..Default::default()
+            },
+            svg: self.svg.clone(),
         })
     }
 }

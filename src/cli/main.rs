@@ -52,6 +52,11 @@ fn run(cli: &Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Lines(a) => {
+            let view = a.view.spec()?;
+            let engine = engine(cli)?;
+            pipeline::lines_only(&engine, &view, &a.output)
+        }
         Command::Info => {
             let engine = engine(cli)?;
             print!("{}", lightwarp::gpu::context::report(&engine.gpu));

@@ -87,7 +87,8 @@ pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
             smooth(&mut points, chain.closed, params.smoothing);
             let points = simplify(&points, chain.closed, params.tolerance);
             let line = Polyline { points, closed: chain.closed, kind };
-            if line.length() >= params.min_length {
+            // Only isolated fragments go: a short piece between junctions joins other lines.
+            if !chain.isolated || line.length() >= params.min_length {
                 out.push(line);
             }
         }
@@ -146,7 +147,7 @@ fn classify(
     let footprint = d * gb.footprint.0 + gb.footprint.1;
     let jump = (ta[3] - tb[3]).abs() / footprint;
     // The depth change per pixel a surface of normal n has along this axis: |n_axis / nz|.
-    let slope = |t: [f32; 4]| (t[axis].abs() / t[2].max(0.05)).min(20.0);
+    let slope = |t: [f32; 4]| (t[axis].abs() / t[2].max(0.02)).min(50.0);
     if jump > p.depth_jump * (1.0 + 0.5 * (slope(ta) + slope(tb))) {
         return Some(LineKind::Silhouette);
     }
@@ -157,6 +158,8 @@ fn classify(
 struct Chain {
     corners: Vec<Corner>,
     closed: bool,
+    /// No other line of its kind touches it (both ends free, or a closed loop).
+    isolated: bool,
 }
 
 /// Chains edges into maximal paths through corners of degree 2; the rest are loops.
@@ -188,7 +191,10 @@ fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
     for c in starts {
         for k in adj[&c].clone() {
             if !used[k] {
-                out.push(Chain { corners: walk(c, k, &mut used), closed: false });
+                let corners = walk(c, k, &mut used);
+                let free = |c: &Corner| adj[c].len() == 1;
+                let isolated = free(&corners[0]) && corners.last().is_some_and(free);
+                out.push(Chain { corners, closed: false, isolated });
             }
         }
     }
@@ -199,7 +205,7 @@ fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
             if closed {
                 corners.pop();
             }
-            out.push(Chain { corners, closed });
+            out.push(Chain { corners, closed, isolated: true });
         }
     }
     out
