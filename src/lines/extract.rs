@@ -82,15 +82,11 @@ pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
     for kind in [LineKind::Silhouette, LineKind::Crease] {
         let edges: Vec<(Corner, Corner)> =
             cracks.iter().filter(|c| c.2 == kind).map(|c| (c.0, c.1)).collect();
-        for chain in chain(&edges) {
+        for chain in pruned_chains(edges, params.min_length, gb.width, params.smoothing) {
             let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| corner_pos(c, gb.width)).collect();
             smooth(&mut points, chain.closed, params.smoothing);
             let points = simplify(&points, chain.closed, params.tolerance);
-            let line = Polyline { points, closed: chain.closed, kind };
-            // Only isolated fragments go: a short piece between junctions joins other lines.
-            if !chain.isolated || line.length() >= params.min_length {
-                out.push(line);
-            }
+            out.push(Polyline { points, closed: chain.closed, kind });
         }
     }
     out
@@ -143,6 +139,11 @@ fn classify(
     if !ca {
         return None;
     }
+    if touches_background(gb, a) || touches_background(gb, b) {
+        // At grazing angles next to the outline depth changes fast but smoothly: the outline
+        // itself is the line there.
+        return crease(ta, tb, cos_crease, p);
+    }
     let d = 0.5 * (ta[3] + tb[3]);
     let footprint = d * gb.footprint.0 + gb.footprint.1;
     let jump = (ta[3] - tb[3]).abs() / footprint;
@@ -151,18 +152,64 @@ fn classify(
     if jump > p.depth_jump * (1.0 + 0.5 * (slope(ta) + slope(tb))) {
         return Some(LineKind::Silhouette);
     }
+    crease(ta, tb, cos_crease, p)
+}
+
+fn crease(ta: [f32; 4], tb: [f32; 4], cos_crease: f32, p: &LineParams) -> Option<LineKind> {
     let cos = ta[0] * tb[0] + ta[1] * tb[1] + ta[2] * tb[2];
     (p.creases && cos < cos_crease).then_some(LineKind::Crease)
 }
 
-struct Chain {
-    corners: Vec<Corner>,
-    closed: bool,
-    /// No other line of its kind touches it (both ends free, or a closed loop).
-    isolated: bool,
+/// Whether pixel `i` has an uncovered 4-neighbour.
+fn touches_background(gb: &GBuffer, i: usize) -> bool {
+    let (w, h) = (gb.width as usize, gb.height as usize);
+    let (x, y) = (i % w, i / w);
+    let empty = |j: usize| gb.texels[j][3] <= 0.0;
+    (x > 0 && empty(i - 1))
+        || (x + 1 < w && empty(i + 1))
+        || (y > 0 && empty(i - w))
+        || (y + 1 < h && empty(i + w))
 }
 
-/// Chains edges into maximal paths through corners of degree 2; the rest are loops.
+struct Chain {
+    corners: Vec<Corner>,
+    edges: Vec<usize>,
+    closed: bool,
+    /// How many of its two ends are free (touch no other crack of its kind).
+    free_ends: u32,
+}
+
+/// Chains, with short isolated fragments and short spurs (pieces with one free end) removed;
+/// the rest is chained again, so lines that met a removed spur join up.
+fn pruned_chains(
+    mut edges: Vec<(Corner, Corner)>,
+    min_length: f32,
+    width: u32,
+    smoothing: u32,
+) -> Vec<Chain> {
+    // The length the chain will have once smoothed (a staircase is longer than its line).
+    let short = |c: &Chain| {
+        let mut p: Vec<Vec2> = c.corners.iter().map(|&k| corner_pos(k, width)).collect();
+        smooth(&mut p, c.closed, smoothing);
+        Polyline { points: p, closed: c.closed, kind: LineKind::Silhouette }.length() < min_length
+    };
+    for _ in 0..4 {
+        let chains = chain(&edges);
+        let drop: Vec<usize> =
+            chains.iter().filter(|c| c.free_ends > 0 && short(c)).flat_map(|c| c.edges.clone()).collect();
+        if drop.is_empty() {
+            let chains = chains.into_iter().filter(|c| !(c.closed && short(c))).collect();
+            return merge_connectors(chains, &short);
+        }
+        let mut keep = vec![true; edges.len()];
+        drop.into_iter().for_each(|k| keep[k] = false);
+        edges = edges.into_iter().zip(keep).filter_map(|(e, k)| k.then_some(e)).collect();
+    }
+    chain(&edges)
+}
+
+/// Chains edges into maximal paths through corners of degree 2; the rest are closed loops.
+/// Paths start at free ends, then at junctions.
 fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
     let mut adj: HashMap<Corner, Vec<usize>> = HashMap::new();
     for (k, &(a, b)) in edges.iter().enumerate() {
@@ -171,44 +218,86 @@ fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
     }
     let mut used = vec![false; edges.len()];
     let other = |k: usize, c: Corner| if edges[k].0 == c { edges[k].1 } else { edges[k].0 };
-    let walk = |start: Corner, first: usize, used: &mut Vec<bool>| -> Vec<Corner> {
-        let (mut corners, mut at, mut k) = (vec![start], start, first);
+    let walk = |start: Corner, first: usize, used: &mut Vec<bool>| -> (Vec<Corner>, Vec<usize>) {
+        let (mut corners, mut ids, mut at, mut k) = (vec![start], vec![], start, first);
         loop {
             used[k] = true;
+            ids.push(k);
             at = other(k, at);
             corners.push(at);
-            let next = adj[&at].iter().copied().find(|&e| !used[e]);
-            match next {
+            match adj[&at].iter().copied().find(|&e| !used[e]) {
                 Some(e) if adj[&at].len() == 2 => k = e,
-                _ => return corners,
+                _ => return (corners, ids),
             }
         }
     };
+    let free = |c: &Corner| (adj[c].len() == 1) as u32;
     let mut out = Vec::new();
-    // Open chains start at ends and junctions (sorted for a deterministic result).
+    // Free ends first, then junctions (sorted for a deterministic result).
     let mut starts: Vec<Corner> = adj.iter().filter(|(_, v)| v.len() != 2).map(|(&c, _)| c).collect();
-    starts.sort_unstable();
+    starts.sort_unstable_by_key(|c| (adj[c].len() != 1, *c));
     for c in starts {
         for k in adj[&c].clone() {
             if !used[k] {
-                let corners = walk(c, k, &mut used);
-                let free = |c: &Corner| adj[c].len() == 1;
-                let isolated = free(&corners[0]) && corners.last().is_some_and(free);
-                out.push(Chain { corners, closed: false, isolated });
+                let (corners, ids) = walk(c, k, &mut used);
+                let free_ends = free(&corners[0]) + corners.last().map_or(0, free);
+                out.push(Chain { corners, edges: ids, closed: false, free_ends });
             }
         }
     }
     for k in 0..edges.len() {
         if !used[k] {
-            let mut corners = walk(edges[k].0, k, &mut used);
+            let (mut corners, ids) = walk(edges[k].0, k, &mut used);
             let closed = corners.first() == corners.last();
             if closed {
                 corners.pop();
             }
-            out.push(Chain { corners, closed, isolated: true });
+            let free_ends = if closed { 0 } else { free(&corners[0]) + corners.last().map_or(0, free) };
+            out.push(Chain { corners, edges: ids, closed, free_ends });
         }
     }
     out
+}
+
+/// Appends each short piece between two junctions to a longer chain ending at one of its
+/// junctions: a drawing wants strokes, not 3-pixel links.
+fn merge_connectors(mut chains: Vec<Chain>, too_short: &dyn Fn(&Chain) -> bool) -> Vec<Chain> {
+    let ends = |c: &Chain| (c.corners[0], *c.corners.last().expect("a chain has corners"));
+    let connector = |c: &Chain| !c.closed && c.free_ends == 0 && too_short(c);
+    loop {
+        let mut pick = None;
+        for (k, c) in chains.iter().enumerate().filter(|(_, c)| connector(c)) {
+            let (a, b) = ends(c);
+            let host = chains.iter().enumerate().position(|(j, h)| {
+                let (ha, hb) = ends(h);
+                j != k && !h.closed && !connector(h) && [ha, hb].iter().any(|e| *e == a || *e == b)
+            });
+            if let Some(h) = host {
+                pick = Some((k, h));
+                break;
+            }
+        }
+        let Some((k, h)) = pick else { return chains };
+        let piece = chains.remove(k);
+        let h = if h > k { h - 1 } else { h };
+        let host = &mut chains[h];
+        let mut p = piece.corners;
+        let (ha, hb) = (host.corners[0], *host.corners.last().expect("non-empty"));
+        if hb == p[0] || hb == *p.last().expect("non-empty") {
+            if hb != p[0] {
+                p.reverse();
+            }
+            host.corners.extend(&p[1..]);
+        } else {
+            if ha != *p.last().expect("non-empty") {
+                p.reverse();
+            }
+            p.pop();
+            p.append(&mut host.corners);
+            host.corners = p;
+        }
+        host.edges.extend(piece.edges);
+    }
 }
 
 /// Laplacian smoothing with weight ½; open polylines keep their ends.
