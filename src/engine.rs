@@ -8,6 +8,7 @@ use crate::gpu::{BackendChoice, Gpu};
 use crate::scene::{Camera, Mesh, NormalMode};
 use crate::shading::shade::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
+use crate::stylize::quantize::QuantizePass;
 
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
 pub const MAX_SIDE: u32 = 16384;
@@ -22,6 +23,8 @@ pub struct Engine {
     pub shading: ShadingPass,
     /// Eq. 3.
     pub contrast: ContrastPass,
+    /// Winnemöller quantization.
+    pub quantize: QuantizePass,
 }
 
 impl Engine {
@@ -36,7 +39,8 @@ impl Engine {
         let analysis = AnalysisPasses::new(&gpu);
         let shading = ShadingPass::new(&gpu);
         let contrast = ContrastPass::new(&gpu);
-        Engine { gpu, gbuffer, analysis, shading, contrast }
+        let quantize = QuantizePass::new(&gpu);
+        Engine { gpu, gbuffer, analysis, shading, contrast, quantize }
     }
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.

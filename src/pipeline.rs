@@ -11,6 +11,7 @@ use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, U
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
+use crate::stylize::quantize::QuantizeParams;
 use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Tonemap};
 use crate::{export, GBuffer};
 use glam::{Mat3, Vec3};
@@ -161,6 +162,8 @@ pub struct RenderJob {
     pub compare: bool,
     /// Tone mapping.
     pub tonemap: Tonemap,
+    /// Cartoon quantization of the shaded picture (Figure 10, bottom).
+    pub quantize: Option<QuantizeParams>,
     /// The PNG.
     pub output: PathBuf,
 }
@@ -419,7 +422,11 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
         }
         let values: Vec<[f32; 4]> =
             bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?);
-        Ok(view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k))
+        let picture = view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k);
+        match &job.quantize {
+            Some(q) => quantize_image(engine, &picture, q),
+            None => Ok(picture),
+        }
     };
     let warped = shade(job.alpha, job.gamma)?;
     let files = if job.compare {
@@ -430,6 +437,40 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     };
     export::write_files(&files)?;
     Ok(warnings)
+}
+
+/// Winnemöller quantization of an sRGB picture on the GPU.
+pub fn quantize_image(engine: &Engine, picture: &RgbaImage, q: &QuantizeParams) -> Result<RgbaImage> {
+    let (w, h) = picture.dimensions();
+    let linear: Vec<[f32; 4]> = picture
+        .pixels()
+        .map(|p| {
+            let [r, g, b, a] = p.0;
+            [curvature::from_srgb8(r), curvature::from_srgb8(g), curvature::from_srgb8(b), a as f32 / 255.0]
+        })
+        .collect();
+    let out = engine.quantize.run(&engine.gpu, &linear, w, h, q)?;
+    Ok(RgbaImage::from_fn(w, h, |x, y| {
+        let c = out[(y * w + x) as usize];
+        let s = |v: f32| curvature::to_srgb8(v);
+        image::Rgba([s(c[0]), s(c[1]), s(c[2]), (c[3] * 255.0).round() as u8])
+    }))
+}
+
+/// The `quantize` verb: any picture in, its cartoon version out.
+pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeParams) -> Result<()> {
+    check_output(output, "png", &[input])?;
+    q.check()?;
+    let img = image::ImageReader::open(input)
+        .map_err(|e| Error::io(input, e))?
+        .with_guessed_format()
+        .map_err(|e| Error::io(input, e))?
+        .decode()
+        .map_err(|e| Error::input(input, format!("not a readable picture: {e}")))?
+        .to_rgba8();
+    engine.check_size(img.width(), img.height())?;
+    let out = quantize_image(engine, &img, q)?;
+    export::write_files(&[(output, export::encode_png(output, &out)?)])
 }
 
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.

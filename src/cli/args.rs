@@ -7,6 +7,7 @@ use lightwarp::lines::{LineParams, LineStyle};
 use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
 use lightwarp::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use lightwarp::shading::Material;
+use lightwarp::stylize::quantize::{Bilateral, QuantizeParams};
 use lightwarp::view::{Background, CurvatureStyle, Tonemap};
 use lightwarp::{BackendChoice, Error, Result};
 use std::path::PathBuf;
@@ -56,6 +57,12 @@ pub enum Command {
     ///   lightwarp lines bunny.obj -o bunny.png --background white --line-width 2
     #[command(verbatim_doc_comment)]
     Lines(Box<LinesArgs>),
+    /// Cartoon-quantize any picture (Winnemöller et al. 2006).
+    ///
+    /// Example:
+    ///   lightwarp quantize render.png -o cartoon.png --levels 6
+    #[command(verbatim_doc_comment)]
+    Quantize(Box<QuantizeFileArgs>),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
@@ -217,6 +224,65 @@ pub struct RenderArgs {
     /// filmic or clamp.
     #[arg(long, default_value = "filmic")]
     pub tonemap: String,
+    #[command(flatten)]
+    pub quantize: QuantizeArgs,
+}
+
+/// Winnemöller quantization options.
+#[derive(Args, Debug)]
+pub struct QuantizeArgs {
+    /// Cartoon look: soft luminance quantization, bilateral abstraction, DoG edges.
+    #[arg(long)]
+    pub quantize: bool,
+    /// Luminance bins.
+    #[arg(long, default_value_t = 8)]
+    pub levels: u32,
+    /// Sharpness of the steps: flat regions,edges (3 is soft, 14 hard).
+    #[arg(long, default_value = "3,14")]
+    pub sharpness: String,
+    /// Bilateral abstraction iterations (0: none).
+    #[arg(long, default_value_t = 3)]
+    pub bilateral: u32,
+    /// No difference-of-Gaussians edges.
+    #[arg(long)]
+    pub no_dog: bool,
+}
+
+impl QuantizeArgs {
+    /// The parameters, or `None` when quantization is off (unless `force`).
+    pub fn params(&self, force: bool) -> Result<Option<QuantizeParams>> {
+        if !(self.quantize || force) {
+            return Ok(None);
+        }
+        let [lo, hi] = parse_floats::<2>("sharpness", &self.sharpness)?;
+        let d = QuantizeParams::default();
+        let bilateral = (self.bilateral > 0).then(|| Bilateral {
+            iterations: self.bilateral,
+            edge_iterations: 1.min(self.bilateral),
+            ..d.bilateral.expect("default has one")
+        });
+        let q = QuantizeParams {
+            levels: self.levels,
+            sharpness: (lo, hi),
+            bilateral,
+            dog: if self.no_dog { None } else { d.dog },
+            ..d
+        };
+        q.check()?;
+        Ok(Some(q))
+    }
+}
+
+/// `lightwarp quantize`.
+#[derive(Args, Debug)]
+pub struct QuantizeFileArgs {
+    /// Any picture (PNG).
+    pub input: PathBuf,
+    /// Output PNG.
+    #[arg(short, long, default_value = "cartoon.png")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub quantize: QuantizeArgs,
 }
 
 /// `lightwarp lines`.
@@ -419,6 +485,7 @@ impl RenderArgs {
             color: self.color.as_deref().map(parse_color).transpose()?,
             compare: self.compare,
             tonemap: self.tonemap.parse::<Tonemap>()?,
+            quantize: self.quantize.params(false)?,
             output: self.output.clone(),
         })
     }

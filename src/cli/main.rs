@@ -57,6 +57,11 @@ fn run(cli: &Cli) -> Result<()> {
             let engine = engine(cli)?;
             pipeline::lines_only(&engine, &view, &a.output)
         }
+        Command::Quantize(a) => {
+            let q = a.quantize.params(true)?.expect("forced");
+            let engine = engine(cli)?;
+            pipeline::quantize_file(&engine, &a.input, &a.output, &q)
+        }
         Command::Info => {
             let engine = engine(cli)?;
             print!("{}", lightwarp::gpu::context::report(&engine.gpu));

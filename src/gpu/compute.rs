@@ -63,6 +63,17 @@ pub fn pipeline(
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
     });
+    pipeline_with(gpu, label, &module, "main", layouts)
+}
+
+/// A compute pipeline for one entry point of an already compiled module.
+pub fn pipeline_with(
+    gpu: &Gpu,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+) -> wgpu::ComputePipeline {
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
     let layout = gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -72,8 +83,8 @@ pub fn pipeline(
     gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: Some(&layout),
-        module: &module,
-        entry_point: Some("main"),
+        module,
+        entry_point: Some(entry),
         compilation_options: Default::default(),
         cache: None,
     })

@@ -88,7 +88,7 @@ pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> Rgba
     let mut out = RgbaImage::new(w, h);
     for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
         let a = src[3] as u32;
-        let un = |c: u8| if a == 0 { 0 } else { ((c as u32 * 255 + a / 2) / a).min(255) as u8 };
+        let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
         dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
     }
     out
