@@ -6,9 +6,11 @@ use crate::analysis::{cpu, AnalysisParams, StageTimes};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::gpu::timer::Timer;
+use crate::lines::{self, LineParams, LineStyle};
 use crate::scene::{procedural, CameraSpec, NormalMode};
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
+use crate::stylize::quantize::QuantizeParams;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
@@ -75,6 +77,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let t_readback = t.elapsed();
             let cpu_gb = gb.download(&engine.gpu)?;
             let cpu_times = cpu_stages(&cpu_gb, &params);
+            let style_times = stylize_stages(engine, &cpu_gb)?;
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
@@ -85,11 +88,14 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
+            for (name, d) in style_times {
+                rows.add(name, d, None);
+            }
             for (name, d) in cpu_times {
                 rows.add(&format!("cpu {name}"), d, None);
             }
         }
-        let _ = writeln!(out, "\n{w}x{h}:  {:<28} {:>9} {:>12}", "stage", "wall ms", "timestamp ms");
+        let _ = writeln!(out, "\n{w}x{h}:  {:<38} {:>9} {:>12}", "stage", "wall ms", "timestamp ms");
         let (mut gpu_total, mut cpu_total) = (0.0, 0.0);
         for (name, wall, ts) in &rows.0 {
             let m = ms(median(wall.clone()));
@@ -101,20 +107,56 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
                 String::new()
             };
             let ts_text = if t.is_nan() { "-".to_string() } else { format!("{t:.2}") };
-            let _ = writeln!(out, "  {name:<36} {m:9.2} {ts_text:>12}{per_iter}");
-            if name.starts_with("gpu") && !name.contains("readback") {
+            let _ = writeln!(out, "  {name:<46} {m:9.2} {ts_text:>12}{per_iter}");
+            if name.starts_with("gpu") && !name.contains("readback") && !name.contains("quantize") {
                 gpu_total += m;
             } else if name.starts_with("cpu analysis") {
                 cpu_total += m;
             }
         }
-        let _ = writeln!(out, "  {:<36} {gpu_total:9.2}", "gpu frame total (wall, no readback)");
-        let _ = writeln!(out, "  {:<36} {cpu_total:9.2}", "cpu analysis total");
+        let _ = writeln!(out, "  {:<46} {gpu_total:9.2}", "gpu frame total (wall, no readback)");
+        let _ = writeln!(out, "  {:<46} {cpu_total:9.2}", "cpu analysis total");
     }
     Ok(out)
 }
 
 type Timed = (Duration, Option<Duration>);
+
+/// Quantization (GPU, upload and readback included) and lines (CPU) on one frame.
+fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static str, Duration)>> {
+    // A stand-in picture with structure: the normals as colours.
+    let picture: Vec<[f32; 4]> =
+        gb.texels.iter().map(|t| [t[0] * 0.5 + 0.5, t[1] * 0.5 + 0.5, t[2], 1.0]).collect();
+    let full = QuantizeParams::default();
+    let light = QuantizeParams { bilateral: None, ..full };
+    let t = Instant::now();
+    engine.quantize.run(&engine.gpu, &picture, gb.width, gb.height, &full)?;
+    let t_full = t.elapsed();
+    let t = Instant::now();
+    engine.quantize.run(&engine.gpu, &picture, gb.width, gb.height, &light)?;
+    let t_light = t.elapsed();
+    let t = Instant::now();
+    crate::stylize::quantize::cpu(&picture, gb.width, gb.height, &full);
+    let t_cpu_full = t.elapsed();
+    let t = Instant::now();
+    crate::stylize::quantize::cpu(&picture, gb.width, gb.height, &light);
+    let t_cpu_light = t.elapsed();
+    let t = Instant::now();
+    let found = lines::extract(gb, &LineParams::default());
+    let t_extract = t.elapsed();
+    let t = Instant::now();
+    let canvas = image::RgbaImage::new(gb.width, gb.height);
+    let _ = lines::stroke::draw_over(&canvas, &found, &LineStyle::default());
+    let t_stroke = t.elapsed();
+    Ok(vec![
+        ("gpu quantize: Lab, 3 bilateral, DoG, quantize", t_full),
+        ("gpu quantize: no bilateral (DoG + quantize)", t_light),
+        ("cpu quantize: Lab, 3 bilateral, DoG, quantize", t_cpu_full),
+        ("cpu quantize: no bilateral (DoG + quantize)", t_cpu_light),
+        ("cpu lines.extract", t_extract),
+        ("cpu lines.stroke (tiny-skia)", t_stroke),
+    ])
+}
 
 /// Wall and timestamp times of the shading pass and of Eq. 3 (each submitted alone).
 fn time_shading(

@@ -261,43 +261,51 @@ fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
 
 /// Appends each short piece between two junctions to a longer chain ending at one of its
 /// junctions: a drawing wants strokes, not 3-pixel links.
-fn merge_connectors(mut chains: Vec<Chain>, too_short: &dyn Fn(&Chain) -> bool) -> Vec<Chain> {
+fn merge_connectors(chains: Vec<Chain>, too_short: &dyn Fn(&Chain) -> bool) -> Vec<Chain> {
+    let connector: Vec<bool> = chains.iter().map(|c| !c.closed && c.free_ends == 0 && too_short(c)).collect();
+    let mut slots: Vec<Option<Chain>> = chains.into_iter().map(Some).collect();
     let ends = |c: &Chain| (c.corners[0], *c.corners.last().expect("a chain has corners"));
-    let connector = |c: &Chain| !c.closed && c.free_ends == 0 && too_short(c);
-    loop {
-        let mut pick = None;
-        for (k, c) in chains.iter().enumerate().filter(|(_, c)| connector(c)) {
+    // Where the hosts (open, long enough) end.
+    let mut at: HashMap<Corner, Vec<usize>> = HashMap::new();
+    for (k, c) in slots.iter().enumerate() {
+        let c = c.as_ref().expect("all filled");
+        if !c.closed && !connector[k] {
             let (a, b) = ends(c);
-            let host = chains.iter().enumerate().position(|(j, h)| {
-                let (ha, hb) = ends(h);
-                j != k && !h.closed && !connector(h) && [ha, hb].iter().any(|e| *e == a || *e == b)
-            });
-            if let Some(h) = host {
-                pick = Some((k, h));
-                break;
-            }
+            at.entry(a).or_default().push(k);
+            at.entry(b).or_default().push(k);
         }
-        let Some((k, h)) = pick else { return chains };
-        let piece = chains.remove(k);
-        let h = if h > k { h - 1 } else { h };
-        let host = &mut chains[h];
+    }
+    for k in 0..slots.len() {
+        if !connector[k] {
+            continue;
+        }
+        let (a, b) = ends(slots[k].as_ref().expect("not yet merged"));
+        let host =
+            [a, b].into_iter().find_map(|e| at.get(&e).and_then(|v| v.first().copied()).map(|h| (h, e)));
+        let Some((h, shared)) = host else { continue };
+        let piece = slots[k].take().expect("not yet merged");
+        let host = slots[h].as_mut().expect("hosts stay");
         let mut p = piece.corners;
-        let (ha, hb) = (host.corners[0], *host.corners.last().expect("non-empty"));
-        if hb == p[0] || hb == *p.last().expect("non-empty") {
-            if hb != p[0] {
-                p.reverse();
-            }
+        if p[0] != shared {
+            p.reverse(); // p now starts at the shared junction
+        }
+        let new_end = *p.last().expect("non-empty");
+        if *host.corners.last().expect("non-empty") == shared {
             host.corners.extend(&p[1..]);
         } else {
-            if ha != *p.last().expect("non-empty") {
-                p.reverse();
-            }
+            p.reverse();
             p.pop();
             p.append(&mut host.corners);
             host.corners = p;
         }
         host.edges.extend(piece.edges);
+        // The host no longer ends at the junction but where the piece did.
+        if let Some(v) = at.get_mut(&shared) {
+            v.retain(|&x| x != h);
+        }
+        at.entry(new_end).or_default().push(h);
     }
+    slots.into_iter().flatten().collect()
 }
 
 /// Laplacian smoothing with weight ½; open polylines keep their ends.

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::gpu::compute::{self, bind, storage, uniform};
 use crate::gpu::{readback, Gpu};
 use bytemuck::{Pod, Zeroable};
+use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 /// The bilateral abstraction.
@@ -147,7 +148,7 @@ const D: f32 = 6.0 / 29.0;
 
 fn lab_f(t: f32) -> f32 {
     if t > D * D * D {
-        t.max(0.0).powf(1.0 / 3.0)
+        t.cbrt()
     } else {
         t / (3.0 * D * D) + 4.0 / 29.0
     }
@@ -210,11 +211,39 @@ fn along(axis: u32, k: i32) -> (i32, i32) {
     }
 }
 
+/// exp(−x) for x in [0, RANGE_MAX) by linear interpolation in a table (the bilateral's range
+/// weight is most of its cost); beyond it the weight is taken as 0 (e^−18 ≈ 1.5e−8).
+struct ExpTable(Vec<f32>);
+
+const RANGE_MAX: f32 = 18.0;
+const RANGE_STEPS: usize = 8192;
+
+impl ExpTable {
+    fn new() -> ExpTable {
+        ExpTable((0..=RANGE_STEPS).map(|i| (-(i as f32) * RANGE_MAX / RANGE_STEPS as f32).exp()).collect())
+    }
+
+    fn exp_neg(&self, x: f32) -> f32 {
+        let t = x * (RANGE_STEPS as f32 / RANGE_MAX);
+        if t >= RANGE_STEPS as f32 {
+            return 0.0;
+        }
+        let i = t as usize;
+        let f = t - i as f32;
+        self.0[i] * (1.0 - f) + self.0[i + 1] * f
+    }
+}
+
 /// One direction of the bilateral filter (CPU twin of `bilateral`).
 pub fn bilateral_pass(px: &[[f32; 4]], w: u32, h: u32, b: &Bilateral, axis: u32) -> Vec<[f32; 4]> {
     let img = Img { w: w as i32, h: h as i32, px };
     let r = bilateral_radius(b);
+    let spatial: Vec<f32> =
+        (-r..=r).map(|k| (-((k * k) as f32) / (2.0 * b.sigma_d * b.sigma_d)).exp()).collect();
+    let table = ExpTable::new();
+    let inv_range = 1.0 / (2.0 * b.sigma_r * b.sigma_r);
     (0..(w * h) as i32)
+        .into_par_iter()
         .map(|i| {
             let (x, y) = (i % img.w, i / img.w);
             let c = img.at(x, y);
@@ -223,9 +252,7 @@ pub fn bilateral_pass(px: &[[f32; 4]], w: u32, h: u32, b: &Bilateral, axis: u32)
                 let (dx, dy) = along(axis, k);
                 let s = img.at(x + dx, y + dy);
                 let d2: f32 = (0..3).map(|j| (s[j] - c[j]) * (s[j] - c[j])).sum();
-                let wt = (-((k * k) as f32) / (2.0 * b.sigma_d * b.sigma_d)
-                    - d2 / (2.0 * b.sigma_r * b.sigma_r))
-                    .exp();
+                let wt = spatial[(k + r) as usize] * table.exp_neg(d2 * inv_range);
                 (0..3).for_each(|j| sum[j] += wt * s[j]);
                 weight += wt;
             }
@@ -234,7 +261,7 @@ pub fn bilateral_pass(px: &[[f32; 4]], w: u32, h: u32, b: &Bilateral, axis: u32)
         .collect()
 }
 
-/// The whole stylization on the CPU: linear RGBA in, linear RGBA out.
+/// The whole stylization on the CPU (rows in parallel): linear RGBA in, linear RGBA out.
 pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4]> {
     let mut lab: Vec<[f32; 4]> = rgba
         .iter()
@@ -259,6 +286,7 @@ pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4
     let blurred = p.dog.map(|d| dog_blurs(&edges_from, w, h, &d));
     let img = Img { w: w as i32, h: h as i32, px: &lab };
     (0..(w * h) as i32)
+        .into_par_iter()
         .map(|i| {
             let (x, y) = (i % img.w, i / img.w);
             let c = img.at(x, y);
@@ -285,9 +313,16 @@ pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4
 fn dog_blurs(lab: &[[f32; 4]], w: u32, h: u32, d: &Dog) -> Vec<[f32; 2]> {
     let r = dog_radius(d);
     let (se, sr) = (d.sigma_e, 1.6f32.sqrt() * d.sigma_e);
+    let weights: Vec<[f32; 2]> = (-r..=r)
+        .map(|k| {
+            let k2 = (k * k) as f32;
+            [(-k2 / (2.0 * se * se)).exp(), (-k2 / (2.0 * sr * sr)).exp()]
+        })
+        .collect();
     let pass = |src: &[[f32; 4]], axis: u32| -> Vec<[f32; 4]> {
         let img = Img { w: w as i32, h: h as i32, px: src };
         (0..(w * h) as i32)
+            .into_par_iter()
             .map(|i| {
                 let (x, y) = (i % img.w, i / img.w);
                 let (mut sum, mut weight) = ([0.0f32; 2], [0.0f32; 2]);
@@ -295,10 +330,7 @@ fn dog_blurs(lab: &[[f32; 4]], w: u32, h: u32, d: &Dog) -> Vec<[f32; 2]> {
                     let (dx, dy) = along(axis, k);
                     let s = img.at(x + dx, y + dy);
                     let v = if axis == 0 { [s[0], s[0]] } else { [s[0], s[1]] };
-                    let wt = [
-                        (-((k * k) as f32) / (2.0 * se * se)).exp(),
-                        (-((k * k) as f32) / (2.0 * sr * sr)).exp(),
-                    ];
+                    let wt = weights[(k + r) as usize];
                     for j in 0..2 {
                         sum[j] += wt[j] * v[j];
                         weight[j] += wt[j];
