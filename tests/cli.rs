@@ -371,3 +371,57 @@ fn clamped_environment_texels_give_one_warning() {
         warnings[0]
     );
 }
+
+#[test]
+fn lines_and_cartoon_outputs_end_to_end() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let fandisk = data("fandisk.obj");
+    let run = |args: &[&str]| {
+        let out = lightwarp(args);
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    };
+    // Lines only, as SVG and PNG.
+    run(&["lines", &fandisk, "-o", &p("l.svg"), "--size", "160x120", "--elevation", "25", "--azimuth", "40"]);
+    let svg = std::fs::read_to_string(p("l.svg")).unwrap();
+    let tree = resvg::usvg::Tree::from_str(&svg, &Default::default()).expect("valid SVG");
+    assert!(tree.root().has_children() && svg.matches("<path").count() >= 5, "{svg}");
+    assert!(!svg.contains("<image"), "lines only: no raster");
+    run(&["lines", &fandisk, "-o", &p("l.png"), "--size", "160x120", "--background", "white"]);
+    let img = image::open(p("l.png")).unwrap().to_rgba8();
+    assert!(img.pixels().filter(|px| px.0[0] < 100).count() > 200, "ink on white");
+    // A cartoon render with lines, an SVG beside it, and an SVG with the picture embedded.
+    run(&["render", "-o", &p("c.png"), "--size", "160x120", "--quantize", "--lines", "--svg", &p("c.svg"), "--gamma", "0.4"]);
+    assert!(std::fs::read_to_string(p("c.svg")).unwrap().contains("<path"));
+    run(&["curvature", &fandisk, "-o", &p("k.svg"), "--size", "160x120"]);
+    assert!(std::fs::read_to_string(p("k.svg")).unwrap().contains("data:image/png;base64,"));
+    // Any picture can be quantized.
+    run(&["quantize", &p("c.png"), "-o", &p("q.png"), "--levels", "5"]);
+    assert_eq!(image::open(p("q.png")).unwrap().to_rgba8().dimensions(), (160, 120));
+}
+
+#[test]
+fn bad_line_and_quantize_options_are_refused() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out_png = dir.path().join("o.png");
+    let o = out_png.to_str().unwrap();
+    for (args, problem) in [
+        (vec!["render", "-o", o, "--lines", "--line-width", "0"], "--line-width"),
+        (vec!["render", "-o", o, "--line-color", "blurple"], "--line-color"),
+        (vec!["render", "-o", o, "--quantize", "--levels", "1"], "levels"),
+        (vec!["render", "-o", o, "--svg", "x.pdf"], ".svg"),
+        (vec!["lines", "-o", "drawing.pdf"], ".png or .svg"),
+        (vec!["quantize", "missing.png", "-o", o], "missing.png"),
+    ] {
+        let out = lightwarp(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(error_line(&out).contains(problem), "{args:?}: {}", error_line(&out));
+        assert!(!out_png.exists());
+    }
+}
