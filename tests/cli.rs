@@ -394,7 +394,19 @@ fn lines_and_cartoon_outputs_end_to_end() {
     let img = image::open(p("l.png")).unwrap().to_rgba8();
     assert!(img.pixels().filter(|px| px.0[0] < 100).count() > 200, "ink on white");
     // A cartoon render with lines, an SVG beside it, and an SVG with the picture embedded.
-    run(&["render", "-o", &p("c.png"), "--size", "160x120", "--quantize", "--lines", "--svg", &p("c.svg"), "--gamma", "0.4"]);
+    run(&[
+        "render",
+        "-o",
+        &p("c.png"),
+        "--size",
+        "160x120",
+        "--quantize",
+        "--lines",
+        "--svg",
+        &p("c.svg"),
+        "--gamma",
+        "0.4",
+    ]);
     assert!(std::fs::read_to_string(p("c.svg")).unwrap().contains("<path"));
     run(&["curvature", &fandisk, "-o", &p("k.svg"), "--size", "160x120"]);
     assert!(std::fs::read_to_string(p("k.svg")).unwrap().contains("data:image/png;base64,"));

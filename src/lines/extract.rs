@@ -149,10 +149,29 @@ fn classify(
     let jump = (ta[3] - tb[3]).abs() / footprint;
     // The depth change per pixel a surface of normal n has along this axis: |n_axis / nz|.
     let slope = |t: [f32; 4]| (t[axis].abs() / t[2].max(0.02)).min(50.0);
-    if jump > p.depth_jump * (1.0 + 0.5 * (slope(ta) + slope(tb))) {
+    if jump > p.depth_jump * (1.0 + 0.5 * (slope(ta) + slope(tb)))
+        && stands_out(gb, a, b, axis, jump * footprint)
+    {
         return Some(LineKind::Silhouette);
     }
     crease(ta, tb, cos_crease, p)
+}
+
+/// A real depth discontinuity is a step: the depth changes between `a` and `b` much more
+/// than between either of them and its next pixel along the axis. On steep smooth surface
+/// (grazing views) the changes grow gradually instead.
+fn stands_out(gb: &GBuffer, a: usize, b: usize, axis: usize, step: f32) -> bool {
+    let (w, h) = (gb.width as usize, gb.height as usize);
+    let depth = |i: usize| gb.texels[i][3];
+    let (before, after) = match axis {
+        0 => ((a % w > 0).then(|| a - 1), (b % w + 1 < w).then_some(b + 1)),
+        _ => ((a >= w).then(|| a - w), (b / w + 1 < h).then_some(b + w)),
+    };
+    let change = |i: Option<usize>, j: usize| match i {
+        Some(i) if depth(i) > 0.0 => (depth(i) - depth(j)).abs(),
+        _ => 0.0,
+    };
+    step > 2.0 * change(before, a).max(change(after, b))
 }
 
 fn crease(ta: [f32; 4], tb: [f32; 4], cos_crease: f32, p: &LineParams) -> Option<LineKind> {
