@@ -203,14 +203,6 @@ impl Img<'_> {
     }
 }
 
-fn along(axis: u32, k: i32) -> (i32, i32) {
-    if axis == 0 {
-        (k, 0)
-    } else {
-        (0, k)
-    }
-}
-
 /// exp(−x) for x in [0, RANGE_MAX) by linear interpolation in a table (the bilateral's range
 /// weight is most of its cost); beyond it the weight is taken as 0 (e^−18 ≈ 1.5e−8).
 struct ExpTable(Vec<f32>);
@@ -234,31 +226,63 @@ impl ExpTable {
     }
 }
 
+/// A 1D filter of radius `r` along `axis` (0: x, 1: y), rows in parallel, edges clamped.
+/// `tap(centre, sample, k)` gives one tap's weights per output channel.
+fn separable<const N: usize>(
+    px: &[[f32; 4]],
+    w: u32,
+    h: u32,
+    axis: u32,
+    r: i32,
+    value: impl Fn(&[f32; 4]) -> [f32; N] + Sync,
+    tap: impl Fn(&[f32; 4], &[f32; 4], i32) -> [f32; N] + Sync,
+    finish: impl Fn(&[f32; 4], [f32; N], [f32; N]) -> [f32; 4] + Sync,
+) -> Vec<[f32; 4]> {
+    let (w, h) = (w as usize, h as usize);
+    let mut out = vec![[0.0f32; 4]; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            let c = &px[y * w + x];
+            let (mut sum, mut weight) = ([0.0f32; N], [0.0f32; N]);
+            for k in -r..=r {
+                let s = if axis == 0 {
+                    &px[y * w + (x as i32 + k).clamp(0, w as i32 - 1) as usize]
+                } else {
+                    &px[(y as i32 + k).clamp(0, h as i32 - 1) as usize * w + x]
+                };
+                let (v, wt) = (value(s), tap(c, s, k));
+                for j in 0..N {
+                    sum[j] += wt[j] * v[j];
+                    weight[j] += wt[j];
+                }
+            }
+            *o = finish(c, sum, weight);
+        }
+    });
+    out
+}
+
 /// One direction of the bilateral filter (CPU twin of `bilateral`).
 pub fn bilateral_pass(px: &[[f32; 4]], w: u32, h: u32, b: &Bilateral, axis: u32) -> Vec<[f32; 4]> {
-    let img = Img { w: w as i32, h: h as i32, px };
     let r = bilateral_radius(b);
     let spatial: Vec<f32> =
         (-r..=r).map(|k| (-((k * k) as f32) / (2.0 * b.sigma_d * b.sigma_d)).exp()).collect();
     let table = ExpTable::new();
     let inv_range = 1.0 / (2.0 * b.sigma_r * b.sigma_r);
-    (0..(w * h) as i32)
-        .into_par_iter()
-        .map(|i| {
-            let (x, y) = (i % img.w, i / img.w);
-            let c = img.at(x, y);
-            let (mut sum, mut weight) = ([0.0f32; 3], 0.0f32);
-            for k in -r..=r {
-                let (dx, dy) = along(axis, k);
-                let s = img.at(x + dx, y + dy);
-                let d2: f32 = (0..3).map(|j| (s[j] - c[j]) * (s[j] - c[j])).sum();
-                let wt = spatial[(k + r) as usize] * table.exp_neg(d2 * inv_range);
-                (0..3).for_each(|j| sum[j] += wt * s[j]);
-                weight += wt;
-            }
-            [sum[0] / weight, sum[1] / weight, sum[2] / weight, c[3]]
-        })
-        .collect()
+    separable::<3>(
+        px,
+        w,
+        h,
+        axis,
+        r,
+        |s| [s[0], s[1], s[2]],
+        |c, s, k| {
+            let d2 =
+                (s[0] - c[0]) * (s[0] - c[0]) + (s[1] - c[1]) * (s[1] - c[1]) + (s[2] - c[2]) * (s[2] - c[2]);
+            [spatial[(k + r) as usize] * table.exp_neg(d2 * inv_range); 3]
+        },
+        |c, sum, wt| [sum[0] / wt[0], sum[1] / wt[1], sum[2] / wt[2], c[3]],
+    )
 }
 
 /// The whole stylization on the CPU (rows in parallel): linear RGBA in, linear RGBA out.
@@ -319,26 +343,17 @@ fn dog_blurs(lab: &[[f32; 4]], w: u32, h: u32, d: &Dog) -> Vec<[f32; 2]> {
             [(-k2 / (2.0 * se * se)).exp(), (-k2 / (2.0 * sr * sr)).exp()]
         })
         .collect();
-    let pass = |src: &[[f32; 4]], axis: u32| -> Vec<[f32; 4]> {
-        let img = Img { w: w as i32, h: h as i32, px: src };
-        (0..(w * h) as i32)
-            .into_par_iter()
-            .map(|i| {
-                let (x, y) = (i % img.w, i / img.w);
-                let (mut sum, mut weight) = ([0.0f32; 2], [0.0f32; 2]);
-                for k in -r..=r {
-                    let (dx, dy) = along(axis, k);
-                    let s = img.at(x + dx, y + dy);
-                    let v = if axis == 0 { [s[0], s[0]] } else { [s[0], s[1]] };
-                    let wt = weights[(k + r) as usize];
-                    for j in 0..2 {
-                        sum[j] += wt[j] * v[j];
-                        weight[j] += wt[j];
-                    }
-                }
-                [sum[0] / weight[0], sum[1] / weight[1], 0.0, 0.0]
-            })
-            .collect()
+    let pass = |src: &[[f32; 4]], axis: u32| {
+        separable::<2>(
+            src,
+            w,
+            h,
+            axis,
+            r,
+            |s| if axis == 0 { [s[0], s[0]] } else { [s[0], s[1]] },
+            |_, _, k| weights[(k + r) as usize],
+            |_, sum, wt| [sum[0] / wt[0], sum[1] / wt[1], 0.0, 0.0],
+        )
     };
     pass(&pass(lab, 0), 1).into_iter().map(|v| [v[0], v[1]]).collect()
 }
