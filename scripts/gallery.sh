@@ -13,4 +13,7 @@ lw curvature -o "$out/bunny-coarse.png" --size $size --scale 0.02 --background w
 lw curvature -o "$out/bunny-focus.png" --size $size --scale 0.02 --focus 0.3,0.35 --focus-radius 0.2 --background white
 lw render -o "$out/render-glossy.png" --size $size --env tests/data/courtyard_small.hdr --material glossy --alpha 0.3 --compare --background white
 lw render -o "$out/render-exaggerated.png" --size $size --material diffuse --alpha 0.3 --gamma 0.6 --compare --background white
+lw render -o "$out/cartoon.png" --size $size --material diffuse --alpha 0.3 --gamma 0.5 --quantize --lines --background white
+lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.png" --size $size --azimuth 40 --elevation 25 --background white
+lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimuth 40 --elevation 25
 echo "gallery written to $out"
