@@ -180,3 +180,39 @@ fn a_watertight_mesh_has_closed_outlines_and_few_fragments() {
         );
     }
 }
+
+#[test]
+fn taper_thins_far_lines_and_keeps_near_ones() {
+    for e in engines() {
+        let (gb, cam) = cube_view(e, 256);
+        let found = lines::extract(&gb, &LineParams::default());
+        assert!(found.iter().all(|l| l.depth.len() == l.points.len() && l.depth.iter().all(|d| *d > 0.0)));
+        let style = LineStyle { width: 4.0, ..Default::default() };
+        let tapered = LineStyle { taper: 0.8, ..style };
+        let ink = |img: &image::RgbaImage| img.pixels().map(|p| p.0[3] as u32).sum::<u32>();
+        let canvas = image::RgbaImage::new(256, 256);
+        let (full, thin) =
+            (stroke::draw_over(&canvas, &found, &style), stroke::draw_over(&canvas, &found, &tapered));
+        assert!(ink(&thin) < ink(&full) * 9 / 10, "{}: taper removed too little ink", name(e));
+        // The cube's nearest corner keeps (nearly) its full width.
+        let c = cam.project(Vec3::splat(0.5));
+        let near_ink = |img: &image::RgbaImage| {
+            let mut s = 0u32;
+            for dy in -6i32..=6 {
+                for dx in -6i32..=6 {
+                    s += img.get_pixel((c.x as i32 + dx) as u32, (c.y as i32 + dy) as u32).0[3] as u32;
+                }
+            }
+            s
+        };
+        assert!(
+            near_ink(&thin) as f32 > 0.8 * near_ink(&full) as f32,
+            "{}: the nearest lines thinned",
+            name(e)
+        );
+        let svg = svg::document(&found, &tapered, 256, 256, None);
+        assert!(
+            resvg::usvg::Tree::from_str(&svg, &Default::default()).is_ok() && svg.contains("stroke-width=\"")
+        );
+    }
+}

@@ -159,6 +159,9 @@ pub struct ViewArgs {
     /// Line opacity, 0 to 1.
     #[arg(long, default_value_t = 1.0)]
     pub line_opacity: f32,
+    /// Taper line width with depth, 0 to 1 (the farthest lines get 1 − taper of the width).
+    #[arg(long, default_value_t = 0.0)]
+    pub line_taper: f32,
     /// Normals turning by more than this (degrees) between pixels draw a crease line.
     #[arg(long, default_value_t = 40.0)]
     pub line_crease_angle: f32,

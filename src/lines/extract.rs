@@ -23,6 +23,8 @@ pub enum LineKind {
 pub struct Polyline {
     /// Vertices; a closed loop does not repeat its first vertex.
     pub points: Vec<Vec2>,
+    /// View depth at each vertex (the nearer surface at a silhouette); for tapering.
+    pub depth: Vec<f32>,
     /// Whether the last vertex connects back to the first.
     pub closed: bool,
     /// Silhouette or crease.
@@ -86,10 +88,30 @@ pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
             let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| corner_pos(c, gb.width)).collect();
             smooth(&mut points, chain.closed, params.smoothing);
             let points = simplify(&points, chain.closed, params.tolerance);
-            out.push(Polyline { points, closed: chain.closed, kind });
+            let depth = points.iter().map(|p| depth_at(gb, *p)).collect();
+            out.push(Polyline { points, depth, closed: chain.closed, kind });
         }
     }
     out
+}
+
+/// The nearest surface's depth among the four pixels around a point (0 if none).
+fn depth_at(gb: &GBuffer, p: Vec2) -> f32 {
+    let (x0, y0) = ((p.x - 0.5).floor() as i64, (p.y - 0.5).floor() as i64);
+    let mut best = f32::INFINITY;
+    for (x, y) in [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)] {
+        if x >= 0 && y >= 0 && x < gb.width as i64 && y < gb.height as i64 {
+            let d = gb.texels[(y as u32 * gb.width + x as u32) as usize][3];
+            if d > 0.0 {
+                best = best.min(d);
+            }
+        }
+    }
+    if best.is_finite() {
+        best
+    } else {
+        0.0
+    }
 }
 
 fn corner_pos(c: Corner, w: u32) -> Vec2 {
@@ -210,7 +232,8 @@ fn pruned_chains(
     let short = |c: &Chain| {
         let mut p: Vec<Vec2> = c.corners.iter().map(|&k| corner_pos(k, width)).collect();
         smooth(&mut p, c.closed, smoothing);
-        Polyline { points: p, closed: c.closed, kind: LineKind::Silhouette }.length() < min_length
+        Polyline { points: p, depth: vec![], closed: c.closed, kind: LineKind::Silhouette }.length()
+            < min_length
     };
     for _ in 0..4 {
         let chains = chain(&edges);

@@ -17,11 +17,14 @@ pub struct LineStyle {
     pub color: [u8; 3],
     /// 0 to 1.
     pub opacity: f32,
+    /// Width taper with depth, 0 to 1: the farthest line point is drawn `1 − taper` as wide
+    /// as the nearest.
+    pub taper: f32,
 }
 
 impl Default for LineStyle {
     fn default() -> Self {
-        LineStyle { width: 1.6, crease_width: 0.7, color: [0, 0, 0], opacity: 1.0 }
+        LineStyle { width: 1.6, crease_width: 0.7, color: [0, 0, 0], opacity: 1.0, taper: 0.0 }
     }
 }
 
@@ -33,6 +36,9 @@ impl LineStyle {
                 "--line-width {} is out of range (0 to 100 pixels)",
                 self.width
             )));
+        }
+        if !(0.0..=1.0).contains(&self.taper) {
+            return Err(Error::Invalid(format!("--line-taper {} is out of range (0 to 1)", self.taper)));
         }
         if !(0.0..=1.0).contains(&self.opacity) {
             return Err(Error::Invalid(format!("--line-opacity {} is out of range (0 to 1)", self.opacity)));
@@ -47,6 +53,32 @@ impl LineStyle {
             LineKind::Crease => self.width * self.crease_width,
         }
     }
+}
+
+/// Per-segment widths of every line when tapering (None: one width per line).
+pub fn segment_widths(lines: &[Polyline], style: &LineStyle) -> Option<Vec<Vec<f32>>> {
+    if style.taper <= 0.0 {
+        return None;
+    }
+    let all = lines.iter().flat_map(|l| l.depth.iter().copied()).filter(|d| *d > 0.0);
+    let (near, far) = all.fold((f32::INFINITY, 0.0f32), |(a, b), d| (a.min(d), b.max(d)));
+    let span = (far - near).max(1e-6);
+    Some(
+        lines
+            .iter()
+            .map(|l| {
+                let n = l.points.len();
+                let segs = if l.closed { n } else { n.saturating_sub(1) };
+                (0..segs)
+                    .map(|i| {
+                        let d = 0.5 * (l.depth[i] + l.depth[(i + 1) % n]);
+                        let t = ((d - near) / span).clamp(0.0, 1.0);
+                        style.width_of(l.kind) * (1.0 - style.taper * t)
+                    })
+                    .collect()
+            })
+            .collect(),
+    )
 }
 
 /// A tiny-skia path of one polyline.
@@ -75,15 +107,34 @@ pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> Rgba
     let mut paint = Paint { anti_alias: true, ..Default::default() };
     let [r, g, b] = style.color;
     paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
-    for line in lines {
-        let Some(p) = path(line) else { continue };
-        let stroke = Stroke {
-            width: style.width_of(line.kind),
-            line_cap: LineCap::Round,
-            line_join: LineJoin::Round,
-            ..Default::default()
-        };
-        pixmap.stroke_path(&p, &paint, &stroke, Transform::identity(), None);
+    let stroke =
+        |width| Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Default::default() };
+    let widths = segment_widths(lines, style);
+    for (k, line) in lines.iter().enumerate() {
+        match &widths {
+            // Tapered: every segment on its own; round caps hide the joins.
+            Some(widths) => {
+                let n = line.points.len();
+                for (i, w) in widths[k].iter().enumerate() {
+                    let (a, b) = (line.points[i], line.points[(i + 1) % n]);
+                    let seg = Polyline { points: vec![a, b], depth: vec![], closed: false, kind: line.kind };
+                    if let Some(p) = path(&seg) {
+                        pixmap.stroke_path(&p, &paint, &stroke(*w), Transform::identity(), None);
+                    }
+                }
+            }
+            None => {
+                if let Some(p) = path(line) {
+                    pixmap.stroke_path(
+                        &p,
+                        &paint,
+                        &stroke(style.width_of(line.kind)),
+                        Transform::identity(),
+                        None,
+                    );
+                }
+            }
+        }
     }
     let mut out = RgbaImage::new(w, h);
     for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {

@@ -29,6 +29,7 @@ pub fn document(
         );
     }
     let [r, g, b] = style.color;
+    let widths = super::stroke::segment_widths(lines, style);
     for kind in [LineKind::Silhouette, LineKind::Crease] {
         let id = match kind {
             LineKind::Silhouette => "silhouettes",
@@ -40,8 +41,24 @@ pub fn document(
             style.opacity,
             style.width_of(kind)
         );
-        for line in lines.iter().filter(|l| l.kind == kind) {
-            let _ = writeln!(s, r#"    <path d="{}"/>"#, path_data(line));
+        for (k, line) in lines.iter().enumerate().filter(|(_, l)| l.kind == kind) {
+            match &widths {
+                // Tapered strokes: one path per segment with its own width, as in the raster.
+                Some(widths) => {
+                    let n = line.points.len();
+                    for (i, w) in widths[k].iter().enumerate() {
+                        let (a, b) = (line.points[i], line.points[(i + 1) % n]);
+                        let _ = writeln!(
+                            s,
+                            r#"    <path d="M{:.2} {:.2} L{:.2} {:.2}" stroke-width="{w:.2}"/>"#,
+                            a.x, a.y, b.x, b.y
+                        );
+                    }
+                }
+                None => {
+                    let _ = writeln!(s, r#"    <path d="{}"/>"#, path_data(line));
+                }
+            }
         }
         let _ = writeln!(s, "  </g>");
     }
