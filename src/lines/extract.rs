@@ -186,7 +186,7 @@ fn stands_out(gb: &GBuffer, a: usize, b: usize, axis: usize, step: f32) -> bool 
     let (w, h) = (gb.width as usize, gb.height as usize);
     let depth = |i: usize| gb.texels[i][3];
     let (before, after) = match axis {
-        0 => ((a % w > 0).then(|| a - 1), (b % w + 1 < w).then_some(b + 1)),
+        0 => ((!a.is_multiple_of(w)).then(|| a - 1), (b % w + 1 < w).then_some(b + 1)),
         _ => ((a >= w).then(|| a - w), (b / w + 1 < h).then_some(b + w)),
     };
     let change = |i: Option<usize>, j: usize| match i {

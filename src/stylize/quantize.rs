@@ -228,6 +228,7 @@ impl ExpTable {
 
 /// A 1D filter of radius `r` along `axis` (0: x, 1: y), rows in parallel, edges clamped.
 /// `tap(centre, sample, k)` gives one tap's weights per output channel.
+#[allow(clippy::too_many_arguments)] // the three closures are the filter; grouping them hides it
 fn separable<const N: usize>(
     px: &[[f32; 4]],
     w: u32,
