@@ -125,15 +125,6 @@ fn curvature_is_resolution_independent() {
     }
 }
 
-/// A unit cube with one corner towards the camera.
-fn cube() -> Mesh {
-    let p: Vec<Vec3> =
-        (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    Mesh { positions: p, faces, ..Default::default() }
-}
-
 #[test]
 fn cube_has_creases_at_edges_and_flat_faces() {
     let spec = CameraSpec { azimuth: 35.0, elevation: 25.0, ortho: Some(None), ..Default::default() };

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use glam::{Vec2, Vec3};
 use lightwarp::lines::{self, stroke, svg, LineKind, LineParams, LineStyle, Polyline};
-use lightwarp::scene::{procedural, Camera, CameraSpec, Mesh, NormalMode};
+use lightwarp::scene::{procedural, Camera, CameraSpec, NormalMode};
 
 #[test]
 fn an_orthographic_sphere_has_one_closed_outline_of_length_two_pi_r() {
@@ -25,14 +25,6 @@ fn an_orthographic_sphere_has_one_closed_outline_of_length_two_pi_r() {
         let c = Vec2::splat(256.0);
         assert!(l.points.iter().all(|p| (p.distance(c) - 0.8 * 256.0).abs() < 1.0));
     }
-}
-
-fn cube() -> Mesh {
-    let p: Vec<Vec3> =
-        (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    Mesh { positions: p, faces, ..Default::default() }
 }
 
 fn cube_view(e: &lightwarp::Engine, size: u32) -> (lightwarp::GBuffer, Camera) {

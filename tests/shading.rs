@@ -113,17 +113,6 @@ fn a_constant_map_gives_evenly_spread_lights() {
     }
 }
 
-fn fibonacci(n: usize) -> Vec<Vec3> {
-    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
-            let r = (1.0 - z * z).sqrt();
-            Vec3::new(r * (golden * i as f32).cos(), r * (golden * i as f32).sin(), z)
-        })
-        .collect()
-}
-
 /// A sphere with bumps at two scales (the test object of the warping claims).
 fn bumpy_sphere() -> Mesh {
     let mut mesh = procedural::cube_sphere(60);

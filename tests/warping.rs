@@ -1,29 +1,19 @@
 //! The warp's oracles (DESIGN.md §5): W⁻¹(W(ℓ)) = ℓ, |W(ℓ)| = 1, α = 0 is the identity,
 //! λ stays within (tan 30°, tan 60°), J is W⁻¹'s area ratio and integrates to 4π.
 
+mod common;
+
+use common::fibonacci;
 use glam::{Vec2, Vec3};
 use lightwarp::warping::{jacobian, lambda, lambdas, stereo, stereo_inv, warp, warp_inv, Frame};
 use std::f64::consts::PI;
-
-/// Deterministic directions spread over the sphere (Fibonacci lattice).
-fn directions(n: usize) -> Vec<Vec3> {
-    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
-            let r = (1.0 - z * z).sqrt();
-            let phi = golden * i as f32;
-            Vec3::new(r * phi.cos(), r * phi.sin(), z)
-        })
-        .collect()
-}
 
 const LAMBDAS: [Vec2; 4] =
     [Vec2::new(1.6, 0.7), Vec2::new(0.6, 0.6), Vec2::new(1.7, 1.2), Vec2::new(0.9, 1.5)];
 
 #[test]
 fn stereographic_projection_round_trips() {
-    for l in directions(500).into_iter().filter(|l| l.z > -0.99) {
+    for l in fibonacci(500).into_iter().filter(|l| l.z > -0.99) {
         assert!((stereo_inv(stereo(l)) - l).length() < 1e-4, "{l}");
     }
 }
@@ -31,7 +21,7 @@ fn stereographic_projection_round_trips() {
 #[test]
 fn inverse_warp_undoes_the_warp_and_stays_on_the_sphere() {
     for lam in LAMBDAS {
-        for l in directions(2000).into_iter().filter(|l| l.z > -0.995) {
+        for l in fibonacci(2000).into_iter().filter(|l| l.z > -0.995) {
             let w = warp(l, lam);
             assert!((w.length() - 1.0).abs() < 1e-5, "|W(ℓ)| = {}", w.length());
             let back = warp_inv(w, lam);
@@ -45,7 +35,7 @@ fn zero_alpha_is_exactly_the_identity() {
     for k in [-50.0f32, -1.0, 0.0, 3.0, 1e4] {
         assert_eq!(lambda(0.0, k), 1.0);
     }
-    for l in directions(100) {
+    for l in fibonacci(100) {
         assert_eq!(warp(l, lambdas(0.0, 5.0, -2.0)), l);
         assert_eq!(jacobian(l, lambdas(0.0, 5.0, -2.0)), 1.0);
     }
@@ -76,7 +66,7 @@ fn tri_area(a: Vec3, b: Vec3, c: Vec3) -> f64 {
 #[test]
 fn jacobian_is_the_area_ratio_of_the_inverse_warp() {
     for lam in LAMBDAS {
-        for l in directions(400).into_iter().filter(|l| l.z > -0.9) {
+        for l in fibonacci(400).into_iter().filter(|l| l.z > -0.9) {
             // A small triangle around ℓ', its image under W⁻¹, and their area ratio.
             let t = l.any_orthonormal_vector();
             let b = l.cross(t);
@@ -114,7 +104,7 @@ fn jacobian_integrates_to_four_pi() {
 #[test]
 fn frame_round_trips_and_keeps_z() {
     let f = Frame { u: Vec2::from_angle(0.7) };
-    for l in directions(50) {
+    for l in fibonacci(50) {
         let local = f.to_local(l);
         assert!((f.to_view(local) - l).length() < 1e-6);
         assert_eq!(local.z, l.z);

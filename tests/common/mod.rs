@@ -134,3 +134,24 @@ pub fn check_paraboloid(dev: &str, d: &Descriptor, idx: &[usize], (ku, kv): (f32
     assert!(worst < 3.0, "{dev} θ={deg}: u off by {worst}°");
     assert!(idx.iter().all(|&i| d.mean(i) > 0.0), "{dev}: a bowl facing the viewer is concave");
 }
+
+/// A unit cube centred at the origin (12 triangles, no normals: the loader makes them).
+pub fn cube() -> lightwarp::scene::Mesh {
+    let p: Vec<Vec3> =
+        (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32) - 0.5).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    lightwarp::scene::Mesh { positions: p, faces, ..Default::default() }
+}
+
+/// `n` directions spread evenly over the sphere (Fibonacci lattice).
+pub fn fibonacci(n: usize) -> Vec<Vec3> {
+    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+            let r = (1.0 - z * z).sqrt();
+            Vec3::new(r * (golden * i as f32).cos(), r * (golden * i as f32).sin(), z)
+        })
+        .collect()
+}
