@@ -146,12 +146,50 @@ fn dog_radius(d: &Dog) -> i32 {
 
 const D: f32 = 6.0 / 29.0;
 
-fn lab_f(t: f32) -> f32 {
+fn lab_f_exact(t: f32) -> f32 {
     if t > D * D * D {
         t.cbrt()
     } else {
         t / (3.0 * D * D) + 4.0 / 29.0
     }
+}
+
+/// A smooth function of one variable tabled on [lo, hi] with linear interpolation; exact
+/// outside the range. libm's cbrtf and tanhf cost 50 and 38 ns a call on this machine.
+struct Table {
+    lo: f32,
+    scale: f32,
+    values: Vec<f32>,
+    exact: fn(f32) -> f32,
+}
+
+impl Table {
+    fn new(lo: f32, hi: f32, steps: usize, exact: fn(f32) -> f32) -> Table {
+        let values = (0..=steps).map(|i| exact(lo + (hi - lo) * i as f32 / steps as f32)).collect();
+        Table { lo, scale: steps as f32 / (hi - lo), values, exact }
+    }
+
+    fn get(&self, x: f32) -> f32 {
+        let t = (x - self.lo) * self.scale;
+        if !(t >= 0.0 && t < (self.values.len() - 1) as f32) {
+            return (self.exact)(x);
+        }
+        let i = t as usize;
+        let f = t - i as f32;
+        self.values[i] * (1.0 - f) + self.values[i + 1] * f
+    }
+}
+
+/// Lab's f (cube root above (6/29)³), tabled over the range RGB in [0, 1.5] reaches.
+fn lab_f(t: f32) -> f32 {
+    static TABLE: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| Table::new(0.0, 1.6, 16384, lab_f_exact)).get(t)
+}
+
+/// tanh, tabled over [−8, 8] (beyond, exact).
+fn tanh(x: f32) -> f32 {
+    static TABLE: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| Table::new(-8.0, 8.0, 16384, f32::tanh)).get(x)
 }
 
 fn lab_finv(t: f32) -> f32 {
@@ -188,7 +226,7 @@ pub fn lab_to_rgb(l: [f32; 3]) -> [f32; 3] {
 pub fn soft_quantize(l: f32, levels: u32, phi: f32) -> f32 {
     let dq = 100.0 / levels as f32;
     let qn = (l / dq + 0.5).floor() * dq;
-    qn + 0.5 * dq * (phi * (l - qn)).tanh()
+    qn + 0.5 * dq * tanh(phi * (l - qn))
 }
 
 struct Img<'a> {
@@ -325,7 +363,7 @@ pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4
                 let s = s[i as usize];
                 let diff = s[0] - d.tau * s[1];
                 if diff <= 0.0 {
-                    l *= 1.0 + (d.phi_e * diff).tanh();
+                    l *= 1.0 + tanh(d.phi_e * diff);
                 }
             }
             let rgb = lab_to_rgb([l, c[1], c[2]]);
