@@ -397,10 +397,16 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     if let EnvSource::File(p) = &job.env {
         inputs_env.push(p.as_path());
     }
-    check_output(&job.output, "png|svg", &inputs_env)?;
-    v.check(engine, &[(job.output.as_path(), "png|svg")])?;
-    if job.compare && extension(&job.output) == "svg" {
-        return Err(Error::input(&job.output, "--compare writes a PNG, not an SVG"));
+    check_output(&job.output, "png|svg|exr", &inputs_env)?;
+    v.check(engine, &[(job.output.as_path(), "png|svg|exr")])?;
+    if job.compare && extension(&job.output) != "png" {
+        return Err(Error::input(&job.output, "--compare writes a PNG"));
+    }
+    if extension(&job.output) == "exr" && (job.quantize.is_some() || v.lines.draw) {
+        return Err(Error::input(
+            &job.output,
+            "an EXR holds linear radiance: --quantize and --lines need a PNG or SVG",
+        ));
     }
     let (env, warnings) = load_env(&job.env, job.exposure)?;
     let lights = env.median_cut(job.lights);
@@ -409,7 +415,7 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     let k = v.supersample;
     let a = v.analyse(engine, &prepared, k)?;
     let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
-    let shade = |alpha: f32, gamma: f32| -> Result<RgbaImage> {
+    let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
         let params = ShadeParams::new(
             alpha,
             job.material,
@@ -420,8 +426,22 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
         }
-        let values: Vec<[f32; 4]> =
-            bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?);
+        Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
+    };
+    if extension(&job.output) == "exr" {
+        let values = radiance(job.alpha, job.gamma)?;
+        let (w, h) = v.size;
+        let rgba = shaded::downsample_radiance(&values, &a.gb, k);
+        let channels = ["R", "G", "B", "A"]
+            .iter()
+            .enumerate()
+            .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
+            .collect();
+        export::write_files(&[(job.output.as_path(), export::encode_exr(&job.output, w, h, channels)?)])?;
+        return Ok(warnings);
+    }
+    let shade = |alpha: f32, gamma: f32| -> Result<RgbaImage> {
+        let values = radiance(alpha, gamma)?;
         let picture = view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k);
         match &job.quantize {
             Some(q) => quantize_image(engine, &picture, q),

@@ -437,3 +437,36 @@ fn bad_line_and_quantize_options_are_refused() {
         assert!(!out_png.exists());
     }
 }
+
+#[test]
+fn render_writes_linear_exr_matching_the_png() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (exr, png) = (dir.path().join("r.exr"), dir.path().join("r.png"));
+    let common = ["--size", "96x72", "--material", "diffuse", "--tonemap", "clamp"];
+    for out in [&exr, &png] {
+        let mut args = vec!["render", "-o", out.to_str().unwrap()];
+        args.extend(common);
+        let o = lightwarp(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (ch, size) = read_exr(&exr);
+    assert_eq!(size, (96, 72));
+    let img = image::open(&png).unwrap().to_rgba8();
+    let (mut close, mut covered) = (0, 0);
+    for (i, p) in img.pixels().enumerate() {
+        if ch["A"][i] == 1.0 {
+            covered += 1;
+            let srgb = lightwarp::view::curvature::to_srgb8(ch["R"][i].min(1.0)) as i32;
+            close += ((srgb - p.0[0] as i32).abs() <= 3) as u32;
+        } else if ch["A"][i] == 0.0 {
+            assert_eq!(ch["R"][i], 0.0, "premultiplied: no colour outside the object");
+        }
+    }
+    assert!(covered > 1000 && close as f32 >= 0.95 * covered as f32, "{close} of {covered} pixels agree");
+    let o = lightwarp(&["render", "-o", exr.to_str().unwrap(), "--quantize", "--size", "32x24"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(error_line(&o).contains("linear radiance"));
+}

@@ -63,3 +63,26 @@ pub fn side_by_side(left: &RgbaImage, right: &RgbaImage) -> RgbaImage {
     image::imageops::replace(&mut out, right, left.width() as i64, 0);
     out
 }
+
+/// Radiance at `k` x `k` samples per pixel averaged down to linear, premultiplied RGBA
+/// (alpha = the covered fraction), for EXR output.
+pub fn downsample_radiance(radiance: &[[f32; 4]], gb: &GBuffer, k: u32) -> Vec<[f32; 4]> {
+    let (w, h) = (gb.width / k, gb.height / k);
+    let n = (k * k) as f32;
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let mut sum = [0.0f32; 4];
+            for dy in 0..k {
+                for dx in 0..k {
+                    let j = ((y * k + dy) * gb.width + x * k + dx) as usize;
+                    if gb.covered(j) {
+                        (0..3).for_each(|c| sum[c] += radiance[j][c]);
+                        sum[3] += 1.0;
+                    }
+                }
+            }
+            sum.map(|v| v / n)
+        })
+        .collect()
+}
