@@ -27,6 +27,7 @@ pub mod lines;
 pub mod pipeline;
 pub mod scene;
 pub mod shading;
+pub mod style;
 pub mod stylize;
 pub mod view;
 pub mod warping;

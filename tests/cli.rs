@@ -470,3 +470,18 @@ fn render_writes_linear_exr_matching_the_png() {
     assert_eq!(o.status.code(), Some(2));
     assert!(error_line(&o).contains("linear radiance"));
 }
+
+#[test]
+fn the_same_command_gives_the_same_bytes() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str| {
+        let png = dir.path().join(name);
+        let out = lightwarp(&["render", "-o", png.to_str().unwrap(), "--size", "96x72", "--lines"]);
+        assert!(out.status.success());
+        std::fs::read(png).unwrap()
+    };
+    assert!(run("a.png") == run("b.png"), "two runs differ (a random iteration order somewhere?)");
+}

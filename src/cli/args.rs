@@ -63,6 +63,14 @@ pub enum Command {
     ///   lightwarp quantize render.png -o cartoon.png --levels 6
     #[command(verbatim_doc_comment)]
     Quantize(Box<QuantizeFileArgs>),
+    /// List the style presets, or show one as TOML.
+    ///
+    /// Examples:
+    ///   lightwarp styles
+    ///   lightwarp styles show cartoon > mine.toml
+    ///   lightwarp render bunny.obj --style mine.toml --set warping.alpha=0.5
+    #[command(verbatim_doc_comment)]
+    Styles(StylesArgs),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
@@ -85,7 +93,7 @@ pub struct CameraArgs {
     #[arg(long, default_value_t = 30.0)]
     pub fov: f32,
     /// Orthographic projection.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub ortho: bool,
     /// World units spanning the image height (implies --ortho).
     #[arg(long)]
@@ -115,7 +123,7 @@ pub struct ViewArgs {
     #[command(flatten)]
     pub camera: CameraArgs,
     /// Face normals instead of smooth ones.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub flat: bool,
     /// Mesh edges sharper than this (degrees) keep split normals, so they show as creases.
     #[arg(long, default_value_t = 60.0)]
@@ -148,7 +156,7 @@ pub struct ViewArgs {
     #[arg(long, default_value = "transparent")]
     pub background: String,
     /// Stroke silhouette and crease lines over the picture.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub lines: bool,
     /// Silhouette line width in pixels (creases are 0.7 of it).
     #[arg(long, default_value_t = 1.6)]
@@ -168,6 +176,13 @@ pub struct ViewArgs {
     /// Also write the lines as SVG paths to this file.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// A style preset (built-in name, user preset, or .toml path); see `lightwarp styles`.
+    /// Options typed on the command line override it.
+    #[arg(long)]
+    pub style: Option<String>,
+    /// Override one preset key, e.g. --set warping.alpha=0.5 (repeatable).
+    #[arg(long)]
+    pub set: Vec<String>,
 }
 
 /// `lightwarp curvature`.
@@ -185,7 +200,7 @@ pub struct CurvatureArgs {
     #[arg(long, default_value_t = 8.0)]
     pub range: f32,
     /// No black silhouettes and creases.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub no_lines: bool,
 }
 
@@ -235,7 +250,7 @@ pub struct RenderArgs {
 #[derive(Args, Debug)]
 pub struct QuantizeArgs {
     /// Cartoon look: soft luminance quantization, bilateral abstraction, DoG edges.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub quantize: bool,
     /// Luminance bins.
     #[arg(long, default_value_t = 8)]
@@ -247,7 +262,7 @@ pub struct QuantizeArgs {
     #[arg(long, default_value_t = 3)]
     pub bilateral: u32,
     /// No difference-of-Gaussians edges.
-    #[arg(long)]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
     pub no_dog: bool,
 }
 
@@ -286,6 +301,15 @@ pub struct QuantizeFileArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub quantize: QuantizeArgs,
+}
+
+/// `lightwarp styles`.
+#[derive(Args, Debug)]
+pub struct StylesArgs {
+    /// `show NAME` prints one preset as TOML.
+    pub action: Option<String>,
+    /// The preset to show.
+    pub name: Option<String>,
 }
 
 /// `lightwarp lines`.

@@ -4,12 +4,23 @@
 mod args;
 
 use args::{Cli, Command};
-use clap::Parser;
-use lightwarp::{bench, pipeline, Engine, Result};
+use clap::{CommandFactory, FromArgMatches};
+use lightwarp::{bench, pipeline, style, Engine, Result};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let argv = match with_style(std::env::args().collect()) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("lightwarp: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
+    let cli = match cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -17,6 +28,50 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Expands `--style NAME` into the preset's options, then `--set` overrides, placed right
+/// after the verb, so that options typed on the command line come last and win. A `render`
+/// with a preset for another verb (curvature, lines) runs that verb.
+fn with_style(argv: Vec<String>) -> Result<Vec<String>> {
+    let Some(v) = argv.iter().position(|a| style::VERBS.contains(&a.as_str())) else { return Ok(argv) };
+    let value_of = |name: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        for (i, a) in argv.iter().enumerate().skip(v + 1) {
+            if a == name {
+                out.extend(argv.get(i + 1).cloned());
+            } else if let Some(x) = a.strip_prefix(&format!("{name}=")) {
+                out.push(x.to_string());
+            }
+        }
+        out
+    };
+    let styles = value_of("--style");
+    let sets = value_of("--set");
+    if styles.is_empty() && sets.is_empty() {
+        return Ok(argv);
+    }
+    let mut verb = argv[v].clone();
+    let mut inserted = Vec::new();
+    if let Some(name) = styles.last() {
+        let preset = style::load(name)?;
+        if preset.verb != verb {
+            if verb != "render" {
+                return Err(lightwarp::Error::Invalid(format!(
+                    "style '{}' is for `lightwarp {}`, not `{verb}`",
+                    preset.name, preset.verb
+                )));
+            }
+            verb = preset.verb.clone();
+        }
+        inserted.extend(preset.args());
+    }
+    inserted.extend(style::set_args(&sets)?);
+    let mut out: Vec<String> = argv[..v].to_vec();
+    out.push(verb);
+    out.extend(inserted);
+    out.extend(argv[v + 1..].iter().cloned());
+    Ok(out)
 }
 
 fn engine(cli: &Cli) -> Result<Engine> {
@@ -62,6 +117,7 @@ fn run(cli: &Cli) -> Result<()> {
             let engine = engine(cli)?;
             pipeline::quantize_file(&engine, &a.input, &a.output, &q)
         }
+        Command::Styles(a) => styles(a),
         Command::Info => {
             let engine = engine(cli)?;
             print!("{}", lightwarp::gpu::context::report(&engine.gpu));
@@ -79,5 +135,24 @@ fn run(cli: &Cli) -> Result<()> {
             print!("{}", bench::run(&engine, &spec)?);
             Ok(())
         }
+    }
+}
+
+fn styles(a: &args::StylesArgs) -> Result<()> {
+    match (a.action.as_deref(), a.name.as_deref()) {
+        (None, _) => {
+            for p in style::list() {
+                match p {
+                    Ok(p) => println!("{:<14} {:<10} {}", p.name, p.verb, p.description),
+                    Err(e) => eprintln!("lightwarp: warning: {e}"),
+                }
+            }
+            Ok(())
+        }
+        (Some("show"), Some(name)) => {
+            print!("{}", style::load(name)?.to_toml());
+            Ok(())
+        }
+        _ => Err(lightwarp::Error::Invalid("usage: lightwarp styles [show NAME]".into())),
     }
 }

@@ -90,7 +90,9 @@ pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     // Even (old) vertices.
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); nv];
     let mut crease: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    for (&(a, b), e) in &edges {
+    // Sorted keys, not the map's random order: the sums below must not depend on it.
+    for &(a, b) in &keys {
+        let e = &edges[&(a, b)];
         ring[a as usize].push(b);
         ring[b as usize].push(a);
         if e.sharp {
