@@ -16,4 +16,7 @@ lw render -o "$out/render-exaggerated.png" --size $size --material diffuse --alp
 lw render -o "$out/cartoon.png" --size $size --material diffuse --alpha 0.3 --gamma 0.5 --quantize --lines --background white
 lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.png" --size $size --azimuth 40 --elevation 25 --background white
 lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimuth 40 --elevation 25
+for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
+  lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
+done
 echo "gallery written to $out"
