@@ -485,3 +485,71 @@ fn the_same_command_gives_the_same_bytes() {
     };
     assert!(run("a.png") == run("b.png"), "two runs differ (a random iteration order somewhere?)");
 }
+
+#[test]
+fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("broken.obj");
+    std::fs::write(&bad, "v 0 0 0\n").unwrap();
+    let manifest = dir.path().join("models.txt");
+    std::fs::write(&manifest, format!("# models\n{}\n{}\n", data("fandisk.obj"), bad.display())).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = lightwarp(&[
+        "batch",
+        &data("bunny.obj"),
+        "--manifest",
+        manifest.to_str().unwrap(),
+        "--style",
+        "ink",
+        "--style",
+        "glossy",
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--size",
+        "64x48",
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "a failed job makes exit code 1");
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("6 jobs, 4 ok, 2 failed")
+            && table.contains("broken.obj")
+            && table.contains("frames/s"),
+        "{table}"
+    );
+    for name in ["bunny-ink.png", "bunny-glossy.png", "fandisk-ink.png", "fandisk-glossy.png"] {
+        assert!(out_dir.join(name).exists(), "{name} missing");
+    }
+    assert!(!out_dir.join("broken-ink.png").exists());
+    // Three shards of the same list: every job exactly once.
+    let jobs = lightwarp::batch::jobs(
+        &[bad.clone(), bad.clone().with_extension("x")],
+        &["a".into(), "b".into(), "c".into(), "d".into()],
+        &out_dir,
+        "png",
+    );
+    let mut all = Vec::new();
+    for k in 1..=3 {
+        all.extend(lightwarp::batch::shard(jobs.clone(), k, 3));
+    }
+    assert_eq!(all, jobs);
+    assert!(lightwarp::batch::parse_shard("4/3").is_err() && lightwarp::batch::parse_shard("0/2").is_err());
+    let out = lightwarp(&[
+        "batch",
+        &data("bunny.obj"),
+        "--shard",
+        "2/2",
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--size",
+        "32x24",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success() && String::from_utf8_lossy(&out.stdout).contains("0 jobs"),
+        "one job: the first of two shards is empty"
+    );
+}

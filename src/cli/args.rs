@@ -63,6 +63,16 @@ pub enum Command {
     ///   lightwarp quantize render.png -o cartoon.png --levels 6
     #[command(verbatim_doc_comment)]
     Quantize(Box<QuantizeFileArgs>),
+    /// Render many models in many styles on one device; goes on past failures.
+    ///
+    /// Examples:
+    ///   lightwarp batch 'meshes/*.obj' --style cartoon --style glossy -o renders/
+    ///   lightwarp batch --manifest models.txt --style ink --ext svg -o drawings/
+    ///   lightwarp batch 'scans/*.obj' -o out/ --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT
+    ///
+    /// Exit code 1 if any job failed (the summary says which), 2 for usage errors.
+    #[command(verbatim_doc_comment)]
+    Batch(BatchArgs),
     /// List the style presets, or show one as TOML.
     ///
     /// Examples:
@@ -301,6 +311,40 @@ pub struct QuantizeFileArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub quantize: QuantizeArgs,
+}
+
+/// `lightwarp batch`.
+#[derive(Args, Debug)]
+pub struct BatchArgs {
+    /// Model files or glob patterns (quote them to let lightwarp expand them).
+    pub inputs: Vec<String>,
+    /// A file listing models, one per line (# comments).
+    #[arg(long)]
+    pub manifest: Option<PathBuf>,
+    /// Style presets to cross with the inputs (repeatable; default glossy).
+    #[arg(long)]
+    pub style: Vec<String>,
+    /// Key overrides for every job, as with render (repeatable).
+    #[arg(long)]
+    pub set: Vec<String>,
+    /// Output folder; files are named MODEL-STYLE.EXT.
+    #[arg(short = 'o', long = "outdir", default_value = "batch")]
+    pub outdir: PathBuf,
+    /// Output format: png or svg.
+    #[arg(long, default_value = "png")]
+    pub ext: String,
+    /// Picture size.
+    #[arg(long, default_value = "800x600")]
+    pub size: String,
+    /// Render only the K-th of N slices of the job list (K/N, 1-based).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Jobs in flight at once on the device.
+    #[arg(long, default_value_t = 2)]
+    pub workers: usize,
+    /// No per-job progress lines.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 /// `lightwarp styles`.

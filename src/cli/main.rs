@@ -25,7 +25,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("lightwarp: error: {e}");
-            ExitCode::from(2)
+            // A batch that ran but lost jobs is 1; usage, input and device errors are 2.
+            let batch_failed =
+                matches!(cli.command, Command::Batch(_)) && e.to_string().contains("jobs failed");
+            ExitCode::from(if batch_failed { 1 } else { 2 })
         }
     }
 }
@@ -84,34 +87,11 @@ fn engine(cli: &Cli) -> Result<Engine> {
 
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
-        Command::Curvature(a) => {
-            let job = a.job()?;
+        Command::Curvature(_) | Command::Render(_) | Command::Lines(_) => {
             let engine = engine(cli)?;
-            if cli.verbose {
-                eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(&engine));
-            }
-            pipeline::curvature(&engine, &job)?;
-            if cli.verbose {
-                eprintln!("lightwarp: wrote {}", job.output.display());
-            }
-            Ok(())
+            render_verb(&engine, &cli.command, cli.verbose)
         }
-        Command::Render(a) => {
-            let job = a.job()?;
-            let engine = engine(cli)?;
-            for w in pipeline::render(&engine, &job)? {
-                eprintln!("lightwarp: warning: {w}");
-            }
-            if cli.verbose {
-                eprintln!("lightwarp: wrote {}", job.output.display());
-            }
-            Ok(())
-        }
-        Command::Lines(a) => {
-            let view = a.view.spec()?;
-            let engine = engine(cli)?;
-            pipeline::lines_only(&engine, &view, &a.output)
-        }
+        Command::Batch(b) => batch(cli, b),
         Command::Quantize(a) => {
             let q = a.quantize.params(true)?.expect("forced");
             let engine = engine(cli)?;
@@ -136,6 +116,95 @@ fn run(cli: &Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The rendering verbs, on an engine that may serve many jobs.
+fn render_verb(engine: &Engine, command: &Command, verbose: bool) -> Result<()> {
+    match command {
+        Command::Curvature(a) => {
+            let job = a.job()?;
+            if verbose {
+                eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(engine));
+            }
+            pipeline::curvature(engine, &job)?;
+            if verbose {
+                eprintln!("lightwarp: wrote {}", job.output.display());
+            }
+            Ok(())
+        }
+        Command::Render(a) => {
+            let job = a.job()?;
+            for w in pipeline::render(engine, &job)? {
+                eprintln!("lightwarp: warning: {w}");
+            }
+            if verbose {
+                eprintln!("lightwarp: wrote {}", job.output.display());
+            }
+            Ok(())
+        }
+        Command::Lines(a) => pipeline::lines_only(engine, &a.view.spec()?, &a.output),
+        _ => Err(lightwarp::Error::Invalid("not a rendering verb".into())),
+    }
+}
+
+/// `lightwarp batch`: every job is parsed like a command line of its own (so styles and
+/// `--set` mean the same), on one shared engine: no shader is compiled twice.
+fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
+    let inputs = lightwarp::batch::inputs(&b.inputs, b.manifest.as_deref())?;
+    let styles = if b.style.is_empty() { vec!["glossy".to_string()] } else { b.style.clone() };
+    for s in &styles {
+        style::load(s)?; // a bad style fails the batch before any work
+    }
+    let mut jobs = lightwarp::batch::jobs(&inputs, &styles, &b.outdir, &b.ext);
+    if let Some(sh) = &b.shard {
+        let (k, n) = lightwarp::batch::parse_shard(sh)?;
+        jobs = lightwarp::batch::shard(jobs, k, n);
+    }
+    std::fs::create_dir_all(&b.outdir).map_err(|e| lightwarp::Error::io(&b.outdir, e))?;
+    let engine = engine(cli)?;
+    let run_one = |job: &lightwarp::batch::BatchJob| -> Result<()> {
+        let mut argv: Vec<String> = ["lightwarp", "render"].map(String::from).to_vec();
+        argv.push(job.input.to_string_lossy().into_owned());
+        argv.extend([
+            "--style".to_string(),
+            job.style.clone(),
+            "-o".into(),
+            job.output.to_string_lossy().into_owned(),
+        ]);
+        argv.extend(["--size".to_string(), b.size.clone()]);
+        for s in &b.set {
+            argv.extend(["--set".to_string(), s.clone()]);
+        }
+        let argv = with_style(argv)?;
+        let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
+        let parsed = cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| {
+            lightwarp::Error::Invalid(e.to_string().lines().next().unwrap_or("bad options").to_string())
+        })?;
+        render_verb(&engine, &parsed.command, false)
+    };
+    let quiet = b.quiet;
+    let progress = |i: usize, n: usize, o: &lightwarp::batch::Outcome| {
+        if !quiet {
+            let status = if o.result.is_ok() { "ok" } else { "FAILED" };
+            eprintln!(
+                "lightwarp: [{i}/{n}] {status} {} ({}) {:.2} s",
+                o.job.input.display(),
+                o.job.style,
+                o.time.as_secs_f64()
+            );
+        }
+    };
+    let t = std::time::Instant::now();
+    let outcomes = lightwarp::batch::run(&jobs, b.workers, &run_one, &progress);
+    print!("{}", lightwarp::batch::summary(&outcomes, t.elapsed()));
+    if outcomes.iter().any(|o| o.result.is_err()) {
+        return Err(lightwarp::Error::Invalid(format!(
+            "{} of {} jobs failed",
+            outcomes.iter().filter(|o| o.result.is_err()).count(),
+            outcomes.len()
+        )));
+    }
+    Ok(())
 }
 
 fn styles(a: &args::StylesArgs) -> Result<()> {
