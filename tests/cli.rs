@@ -541,15 +541,16 @@ fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
         "batch",
         &data("bunny.obj"),
         "--shard",
-        "2/2",
+        "1/2",
         "-o",
         out_dir.to_str().unwrap(),
         "--size",
         "32x24",
         "--quiet",
     ]);
+    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        out.status.success() && String::from_utf8_lossy(&out.stdout).contains("0 jobs"),
-        "one job: the first of two shards is empty"
+        out.status.success() && text.contains("0 jobs,"),
+        "one job: the first of two shards is empty: {text}"
     );
 }
