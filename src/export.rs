@@ -57,6 +57,27 @@ pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
     write_atomic(path, &encode_png(path, img)?)
 }
 
+/// Encodes frames of one size as an animated PNG (APNG) that loops forever, `fps` frames a
+/// second. Viewers without APNG support show the first frame.
+pub fn encode_apng(path: &Path, frames: &[RgbaImage], fps: u16) -> Result<Vec<u8>> {
+    let fail = |e: png::EncodingError| Error::input(path, format!("APNG encoding failed: {e}"));
+    let first = frames.first().ok_or_else(|| Error::input(path, "an animation needs frames"))?;
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, first.width(), first.height());
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_animated(frames.len() as u32, 0).map_err(fail)?;
+        enc.set_frame_delay(1, fps.max(1)).map_err(fail)?;
+        let mut writer = enc.write_header().map_err(fail)?;
+        for f in frames {
+            writer.write_image_data(f.as_raw()).map_err(fail)?;
+        }
+        writer.finish().map_err(fail)?;
+    }
+    Ok(bytes)
+}
+
 /// Encodes named float32 channels, each `width * height` values, row 0 at the top.
 pub fn encode_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec<f32>)>) -> Result<Vec<u8>> {
     use exr::prelude::{

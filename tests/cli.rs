@@ -554,3 +554,33 @@ fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
         "one job: the first of two shards is empty: {text}"
     );
 }
+
+#[test]
+fn turntable_writes_numbered_frames_and_an_animation() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("spin.png");
+    let o = lightwarp(&[
+        "turntable",
+        &data("fandisk.obj"),
+        "--frames",
+        "4",
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64x48",
+        "--style",
+        "ink",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let frames: Vec<Vec<u8>> =
+        (1..=4).map(|i| std::fs::read(dir.path().join(format!("spin_{i:04}.png"))).unwrap()).collect();
+    assert!(frames.windows(2).all(|w| w[0] != w[1]), "the frames turn");
+    let apng = std::fs::read(&out).unwrap();
+    let count = |tag: &[u8]| apng.windows(4).filter(|w| *w == tag).count();
+    assert_eq!((count(b"acTL"), count(b"fcTL")), (1, 4), "an animated PNG of 4 frames");
+    assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (64, 48));
+}

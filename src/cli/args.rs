@@ -73,6 +73,13 @@ pub enum Command {
     /// Exit code 1 if any job failed (the summary says which), 2 for usage errors.
     #[command(verbatim_doc_comment)]
     Batch(BatchArgs),
+    /// N frames about the up axis: numbered PNGs and an animated PNG.
+    ///
+    /// Examples:
+    ///   lightwarp turntable cow.obj --style glossy --frames 36 -o cow.png
+    ///   (writes cow_0001.png ... cow_0036.png and the animation cow.png)
+    #[command(verbatim_doc_comment)]
+    Turntable(TurntableArgs),
     /// List the style presets, or show one as TOML.
     ///
     /// Examples:
@@ -343,6 +350,37 @@ pub struct BatchArgs {
     #[arg(long, default_value_t = 2)]
     pub workers: usize,
     /// No per-job progress lines.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `lightwarp turntable`.
+#[derive(Args, Debug)]
+pub struct TurntableArgs {
+    /// OBJ mesh; without it, the built-in bunny.
+    pub model: Option<PathBuf>,
+    /// The animated PNG; frames go beside it as NAME_0001.png, …
+    #[arg(short, long, default_value = "turntable.png")]
+    pub output: PathBuf,
+    /// Number of frames over one turn.
+    #[arg(long, default_value_t = 36)]
+    pub frames: u32,
+    /// Frames per second of the animation.
+    #[arg(long, default_value_t = 12)]
+    pub fps: u16,
+    /// Style preset.
+    #[arg(long, default_value = "glossy")]
+    pub style: String,
+    /// Key overrides, as with render (repeatable).
+    #[arg(long)]
+    pub set: Vec<String>,
+    /// Picture size.
+    #[arg(long, default_value = "480x360")]
+    pub size: String,
+    /// Starting azimuth, degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub azimuth: f32,
+    /// No per-frame progress lines.
     #[arg(short, long)]
     pub quiet: bool,
 }

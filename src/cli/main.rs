@@ -92,6 +92,7 @@ fn run(cli: &Cli) -> Result<()> {
             render_verb(&engine, &cli.command, cli.verbose)
         }
         Command::Batch(b) => batch(cli, b),
+        Command::Turntable(t) => turntable(cli, t),
         Command::Quantize(a) => {
             let q = a.quantize.params(true)?.expect("forced");
             let engine = engine(cli)?;
@@ -205,6 +206,60 @@ fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// One `render MODEL --style STYLE -o OUTPUT EXTRA…`, parsed as a command line (so a job
+/// means exactly what it would typed), run on a shared engine.
+fn render_one(
+    engine: &Engine,
+    model: Option<&std::path::Path>,
+    style_name: &str,
+    output: &std::path::Path,
+    extra: &[String],
+) -> Result<()> {
+    let mut argv: Vec<String> = ["lightwarp", "render"].map(String::from).to_vec();
+    argv.extend(model.map(|m| m.to_string_lossy().into_owned()));
+    argv.extend([
+        "--style".to_string(),
+        style_name.to_string(),
+        "-o".into(),
+        output.to_string_lossy().into_owned(),
+    ]);
+    argv.extend(extra.iter().cloned());
+    let argv = with_style(argv)?;
+    let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
+    let parsed = cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| {
+        lightwarp::Error::Invalid(e.to_string().lines().next().unwrap_or("bad options").to_string())
+    })?;
+    render_verb(engine, &parsed.command, false)
+}
+
+/// `lightwarp turntable`: frames about the up axis, then the animation from them.
+fn turntable(cli: &Cli, t: &args::TurntableArgs) -> Result<()> {
+    if !(1..=3600).contains(&t.frames) {
+        return Err(lightwarp::Error::Invalid(format!("--frames {} is out of range (1 to 3600)", t.frames)));
+    }
+    pipeline::check_output(&t.output, "png", &t.model.iter().map(|p| p.as_path()).collect::<Vec<_>>())?;
+    style::load(&t.style)?;
+    let engine = engine(cli)?;
+    let stem = t.output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut frames = Vec::new();
+    for i in 0..t.frames {
+        let path = t.output.with_file_name(format!("{stem}_{:04}.png", i + 1));
+        let azimuth = t.azimuth + 360.0 * i as f32 / t.frames as f32;
+        let mut extra = vec!["--size".to_string(), t.size.clone(), format!("--azimuth={azimuth}")];
+        extra.extend(t.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]));
+        render_one(&engine, t.model.as_deref(), &t.style, &path, &extra)?;
+        if !t.quiet {
+            eprintln!("lightwarp: [{}/{}] {}", i + 1, t.frames, path.display());
+        }
+        frames.push(path);
+    }
+    let images = frames
+        .iter()
+        .map(|p| image::open(p).map(|i| i.to_rgba8()).map_err(|e| lightwarp::Error::input(p, e.to_string())))
+        .collect::<Result<Vec<_>>>()?;
+    lightwarp::export::write_atomic(&t.output, &lightwarp::export::encode_apng(&t.output, &images, t.fps)?)
 }
 
 fn styles(a: &args::StylesArgs) -> Result<()> {
