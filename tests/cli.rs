@@ -584,3 +584,23 @@ fn turntable_writes_numbered_frames_and_an_animation() {
     assert_eq!((count(b"acTL"), count(b"fcTL")), (1, 4), "an animated PNG of 4 frames");
     assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (64, 48));
 }
+
+#[test]
+fn bench_runs_and_names_the_adapter() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let out = lightwarp(&["bench", "--sizes", "64x48", "--runs", "1", "--iterations", "2"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for want in [
+        "adapter:",
+        "gpu analysis.diffusion",
+        "cpu analysis.diffusion",
+        "gpu shading",
+        "lines.extract",
+        "quantize",
+    ] {
+        assert!(text.contains(want), "bench output lacks {want}: {text}");
+    }
+}

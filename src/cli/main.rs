@@ -78,6 +78,11 @@ fn with_style(argv: Vec<String>) -> Result<Vec<String>> {
 }
 
 fn engine(cli: &Cli) -> Result<Engine> {
+    use std::io::IsTerminal;
+    if cli.verbose || std::io::stderr().is_terminal() {
+        // Software adapters compile shaders at the first frame: say so, or it looks like a hang.
+        eprintln!("lightwarp: opening the GPU and preparing pipelines (the first frame compiles shaders)…");
+    }
     let engine = Engine::new(args::backend(&cli.backend)?)?;
     if cli.verbose {
         eprintln!("lightwarp: adapter {}", engine.gpu.describe());
