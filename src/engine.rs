@@ -13,6 +13,15 @@ use crate::stylize::quantize::QuantizePass;
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
 pub const MAX_SIDE: u32 = 16384;
 
+/// Bytes one pixel of a frame costs, all buffers and read-backs together (measured from the
+/// passes' buffers; see `check_size`).
+pub const FRAME_BYTES_PER_PIXEL: u64 = 200;
+
+/// The memory a frame may take: `LIGHTWARP_MEMORY_MIB`, else 8 GiB.
+fn memory_budget() -> u64 {
+    std::env::var("LIGHTWARP_MEMORY_MIB").ok().and_then(|v| v.parse::<u64>().ok()).unwrap_or(8192) << 20
+}
+
 /// A GPU device with the gbuffer and analysis pipelines.
 pub struct Engine {
     /// The device.
@@ -64,6 +73,18 @@ impl Engine {
                 "--size {width}x{height} needs {} MiB buffers, more than this adapter allows ({} MiB)",
                 bytes >> 20,
                 limit >> 20
+            )));
+        }
+        // Everything a frame holds at once, GPU and CPU side: G-buffer 16 + albedo 8 + depth
+        // 4, descriptor 16 + 2 x 16 state + 16 curvature, radiance 16, and their read-backs.
+        let total = width as u64 * height as u64 * FRAME_BYTES_PER_PIXEL;
+        let budget = memory_budget();
+        if total > budget {
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height} needs about {} MiB for one frame, more than the {} MiB budget \
+                 (set LIGHTWARP_MEMORY_MIB to change it)",
+                total >> 20,
+                budget >> 20
             )));
         }
         Ok(())

@@ -604,3 +604,20 @@ fn bench_runs_and_names_the_adapter() {
         assert!(text.contains(want), "bench output lacks {want}: {text}");
     }
 }
+
+#[test]
+fn a_frame_over_the_memory_budget_is_refused_before_any_work() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("big.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
+        .args(["render", "-o", png.to_str().unwrap(), "--size", "2000x2000"])
+        .env("LIGHTWARP_MEMORY_MIB", "100")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(error_line(&out).contains("MiB budget"), "{}", error_line(&out));
+    assert!(!png.exists());
+}
