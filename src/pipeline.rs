@@ -303,9 +303,12 @@ impl ViewSpec {
     /// G-buffer and descriptor at `scale` times the output size.
     fn analyse(&self, engine: &Engine, prepared: &Prepared, scale: u32) -> Result<Analysed> {
         let (w, h) = self.size;
+        let t = std::time::Instant::now();
         let camera = self.camera.frame(&prepared.points, w * scale, h * scale)?;
         let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
         let gb = gpu_gb.download(&engine.gpu)?;
+        log::info!("gbuffer {}x{}: {:.1} ms", w * scale, h * scale, t.elapsed().as_secs_f64() * 1e3);
+        let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
                 let desc = cpu::descriptor(&gb, &self.analysis)?;
@@ -317,6 +320,7 @@ impl ViewSpec {
                 (g.download(&engine.gpu)?, g.curv)
             }
         };
+        log::info!("analysis ({:?}): {:.1} ms", self.device.resolve(engine), t.elapsed().as_secs_f64() * 1e3);
         Ok(Analysed { gpu_gb, gb, desc, curv, camera })
     }
 }

@@ -21,6 +21,11 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => e.exit(),
     };
+    // RUST_LOG picks what is logged; -v means info from lightwarp.
+    let default = if cli.verbose { "lightwarp=info" } else { "warn" };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default))
+        .format_target(false)
+        .init();
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -213,6 +218,46 @@ fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
     Ok(())
 }
 
+/// Progress for batch and turntable: a bar on a terminal, plain lines otherwise, nothing
+/// with --quiet.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    quiet: bool,
+}
+
+impl Progress {
+    fn new(total: usize, quiet: bool) -> Progress {
+        use std::io::IsTerminal;
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) =
+                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} eta {eta} {msg}")
+            {
+                b.set_style(style);
+            }
+            b
+        });
+        Progress { bar, quiet }
+    }
+
+    fn step(&self, line: &str) {
+        match &self.bar {
+            Some(b) => {
+                b.set_message(line.to_string());
+                b.inc(1);
+            }
+            None if !self.quiet => eprintln!("lightwarp: {line}"),
+            None => {}
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
 /// One `render MODEL --style STYLE -o OUTPUT EXTRA…`, parsed as a command line (so a job
 /// means exactly what it would typed), run on a shared engine.
 fn render_one(
@@ -249,17 +294,17 @@ fn turntable(cli: &Cli, t: &args::TurntableArgs) -> Result<()> {
     let engine = engine(cli)?;
     let stem = t.output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut frames = Vec::new();
+    let bar = Progress::new(t.frames as usize, t.quiet);
     for i in 0..t.frames {
         let path = t.output.with_file_name(format!("{stem}_{:04}.png", i + 1));
         let azimuth = t.azimuth + 360.0 * i as f32 / t.frames as f32;
         let mut extra = vec!["--size".to_string(), t.size.clone(), format!("--azimuth={azimuth}")];
         extra.extend(t.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]));
         render_one(&engine, t.model.as_deref(), &t.style, &path, &extra)?;
-        if !t.quiet {
-            eprintln!("lightwarp: [{}/{}] {}", i + 1, t.frames, path.display());
-        }
+        bar.step(&format!("[{}/{}] {}", i + 1, t.frames, path.display()));
         frames.push(path);
     }
+    bar.finish();
     let images = frames
         .iter()
         .map(|p| image::open(p).map(|i| i.to_rgba8()).map_err(|e| lightwarp::Error::input(p, e.to_string())))
