@@ -19,6 +19,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// nothing is left behind.
 pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
+    let _pending = Pending::register(&temps);
     let cleanup = || temps.iter().for_each(|t| drop(std::fs::remove_file(t)));
     for ((path, bytes), tmp) in files.iter().zip(&temps) {
         let written = std::fs::File::create(tmp).and_then(|mut f| {
@@ -37,6 +38,33 @@ pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Temporary files being written right now, so an interrupt can remove them.
+static PENDING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Registers temporary files for the duration of a write.
+struct Pending(Vec<PathBuf>);
+
+impl Pending {
+    fn register(paths: &[PathBuf]) -> Pending {
+        PENDING.lock().unwrap_or_else(|p| p.into_inner()).extend(paths.iter().cloned());
+        Pending(paths.to_vec())
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        PENDING.lock().unwrap_or_else(|p| p.into_inner()).retain(|p| !self.0.contains(p));
+    }
+}
+
+/// Removes every temporary file still being written (call from an interrupt handler before
+/// exiting, so an interrupted run leaves no partial file).
+pub fn remove_pending() {
+    for p in PENDING.lock().unwrap_or_else(|p| p.into_inner()).drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 fn temp_path(path: &Path) -> PathBuf {

@@ -621,3 +621,17 @@ fn a_frame_over_the_memory_budget_is_refused_before_any_work() {
     assert!(error_line(&out).contains("MiB budget"), "{}", error_line(&out));
     assert!(!png.exists());
 }
+
+#[test]
+fn an_existing_output_is_replaced_whole() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("o.png");
+    std::fs::write(&png, b"old contents").unwrap();
+    let out = lightwarp(&["curvature", "-o", png.to_str().unwrap(), "--size", "48x36"]);
+    assert!(out.status.success());
+    assert_eq!(image::open(&png).unwrap().to_rgba8().dimensions(), (48, 36));
+    assert_eq!(files_in(dir.path()).len(), 1, "no temporary file left");
+}

@@ -21,6 +21,11 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => e.exit(),
     };
+    // Ctrl-C: no partial output (outputs only ever appear by rename), no stray temporary file.
+    let _ = ctrlc::set_handler(|| {
+        lightwarp::export::remove_pending();
+        std::process::exit(130);
+    });
     // RUST_LOG picks what is logged; -v means info from lightwarp.
     let default = if cli.verbose { "lightwarp=info" } else { "warn" };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default))
