@@ -416,6 +416,9 @@ pub struct BenchArgs {
     /// Timed runs per size.
     #[arg(long, default_value_t = 7)]
     pub runs: usize,
+    /// Instead of the stages, time whole frames of this style preset (built-in bunny).
+    #[arg(long)]
+    pub style: Option<String>,
 }
 
 /// Parses "auto" or a level count (0 to 4).

@@ -122,6 +122,9 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Bench(b) => {
             let sizes = b.sizes.split(',').map(args::parse_size).collect::<Result<Vec<_>>>()?;
             let engine = engine(cli)?;
+            if let Some(name) = &b.style {
+                return bench_style(&engine, name, &sizes, b.runs.max(1));
+            }
             let spec = bench::BenchSpec {
                 sizes,
                 iterations: b.iterations,
@@ -287,6 +290,35 @@ fn render_one(
         lightwarp::Error::Invalid(e.to_string().lines().next().unwrap_or("bad options").to_string())
     })?;
     render_verb(engine, &parsed.command, false)
+}
+
+/// `bench --style`: whole frames of a preset (mesh load, G-buffer, analysis, shading,
+/// stylize, lines, encoding and writing), median of `runs` after a warm-up, per size.
+fn bench_style(engine: &Engine, name: &str, sizes: &[(u32, u32)], runs: usize) -> Result<()> {
+    style::load(name)?;
+    let dir = std::env::temp_dir().join(format!("lightwarp-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| lightwarp::Error::io(&dir, e))?;
+    println!(
+        "adapter: {}\nstyle {name}, built-in bunny, median of {runs} frames after a warm-up",
+        engine.gpu.describe()
+    );
+    for &(w, h) in sizes {
+        let out = dir.join("frame.png");
+        let extra = vec!["--size".to_string(), format!("{w}x{h}")];
+        let mut times = Vec::new();
+        for run in 0..=runs {
+            let t = std::time::Instant::now();
+            render_one(engine, None, name, &out, &extra)?;
+            if run > 0 {
+                times.push(t.elapsed());
+            }
+        }
+        times.sort();
+        let m = times[times.len() / 2].as_secs_f64() * 1e3;
+        println!("  {w}x{h}: {m:.1} ms per frame ({:.2} frames/s)", 1e3 / m);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
 }
 
 /// `lightwarp turntable`: frames about the up axis, then the animation from them.
