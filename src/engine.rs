@@ -9,6 +9,7 @@ use crate::scene::{Camera, Mesh, NormalMode};
 use crate::shading::shade::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
 use crate::stylize::quantize::QuantizePass;
+use std::sync::{Arc, Mutex};
 
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
 pub const MAX_SIDE: u32 = 16384;
@@ -34,6 +35,17 @@ pub struct Engine {
     pub contrast: ContrastPass,
     /// Winnemöller quantization.
     pub quantize: QuantizePass,
+    /// The last mesh prepared, so a turntable or a batch of styles loads, subdivides and
+    /// uploads a model once.
+    mesh_cache: Mutex<Option<(String, Arc<PreparedMesh>)>>,
+}
+
+/// A model ready to view: uploaded to the GPU, with the points framing uses.
+pub struct PreparedMesh {
+    /// The uploaded corners.
+    pub mesh: GpuMesh,
+    /// The vertices faces use, for camera framing.
+    pub points: Vec<glam::Vec3>,
 }
 
 impl Engine {
@@ -49,7 +61,7 @@ impl Engine {
         let shading = ShadingPass::new(&gpu);
         let contrast = ContrastPass::new(&gpu);
         let quantize = QuantizePass::new(&gpu);
-        Engine { gpu, gbuffer, analysis, shading, contrast, quantize }
+        Engine { gpu, gbuffer, analysis, shading, contrast, quantize, mesh_cache: Mutex::new(None) }
     }
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.
@@ -88,6 +100,23 @@ impl Engine {
             )));
         }
         Ok(())
+    }
+
+    /// The prepared mesh for `key`, made by `make` unless it is the one made last.
+    pub fn prepared_mesh(
+        &self,
+        key: String,
+        make: impl FnOnce() -> Result<PreparedMesh>,
+    ) -> Result<Arc<PreparedMesh>> {
+        let mut cache = self.mesh_cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((k, m)) = cache.as_ref() {
+            if *k == key {
+                return Ok(m.clone());
+            }
+        }
+        let m = Arc::new(make()?);
+        *cache = Some((key, m.clone()));
+        Ok(m)
     }
 
     /// Uploads a mesh for rendering; `color` overrides its base colour.

@@ -80,11 +80,6 @@ pub fn encode_png(path: &Path, img: &RgbaImage) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// Encodes and writes a PNG.
-pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
-    write_atomic(path, &encode_png(path, img)?)
-}
-
 /// Encodes frames of one size as an animated PNG (APNG) that loops forever, `fps` frames a
 /// second. Viewers without APNG support show the first frame.
 pub fn encode_apng(path: &Path, frames: &[RgbaImage], fps: u16) -> Result<Vec<u8>> {

@@ -2,9 +2,9 @@
 //! view → export.
 
 use crate::analysis::{cpu, AnalysisParams, Descriptor, GpuDescriptor};
-use crate::engine::Engine;
+use crate::engine::{Engine, PreparedMesh};
 use crate::error::{Error, Result};
-use crate::gbuffer::{GpuGBuffer, GpuMesh};
+use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
@@ -17,6 +17,7 @@ use crate::{export, GBuffer};
 use glam::{Mat3, Vec3};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
 pub const DEFAULT_MODEL: &str = include_str!("../assets/bunny.obj");
@@ -199,12 +200,6 @@ pub fn check_output(output: &Path, expected: &str, inputs: &[&Path]) -> Result<(
     Ok(())
 }
 
-/// A loaded model on the GPU, ready to be viewed at any scale.
-struct Prepared {
-    mesh: GpuMesh,
-    points: Vec<Vec3>,
-}
-
 /// One analysed view: the G-buffer on both sides and the descriptor on both sides.
 struct Analysed {
     gpu_gb: GpuGBuffer,
@@ -216,8 +211,10 @@ struct Analysed {
 
 impl ViewSpec {
     /// Everything that can be checked before any work: outputs, parameters, sizes.
-    fn check(&self, engine: &Engine, outputs: &[(&Path, &str)]) -> Result<()> {
+    /// `more_inputs` are the job's own inputs (an environment map) that no output may replace.
+    fn check(&self, engine: &Engine, outputs: &[(&Path, &str)], more_inputs: &[&Path]) -> Result<()> {
         let mut inputs: Vec<&Path> = self.model.iter().map(|p| p.as_path()).collect();
+        inputs.extend_from_slice(more_inputs);
         if let crate::Importance::Map(p) = &self.analysis.importance {
             inputs.push(p);
         }
@@ -238,7 +235,15 @@ impl ViewSpec {
         engine.check_size(w * k, h * k)
     }
 
-    fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Prepared> {
+    fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Arc<PreparedMesh>> {
+        // The file's identity and everything that shapes the uploaded mesh.
+        let stamp =
+            self.model.as_ref().map(|p| std::fs::metadata(p).ok().map(|m| (m.len(), m.modified().ok())));
+        let key = format!("{:?} {stamp:?} {:?} {:?} {color:?}", self.model, self.normals, self.subdivide);
+        engine.prepared_mesh(key, || self.load_prepared(engine, color))
+    }
+
+    fn load_prepared(&self, engine: &Engine, color: Option<Vec3>) -> Result<PreparedMesh> {
         let mesh = match &self.model {
             Some(path) => load_mesh(path)?,
             None => default_model()?,
@@ -250,7 +255,7 @@ impl ViewSpec {
                 subdivide::subdivide(&mesh, self.subdivide.levels(mesh.triangle_count()), crease_angle)
             }
         };
-        Ok(Prepared {
+        Ok(PreparedMesh {
             points: mesh.referenced_positions(),
             mesh: engine.upload_mesh(&mesh, self.normals, color)?,
         })
@@ -301,7 +306,7 @@ impl ViewSpec {
     }
 
     /// G-buffer and descriptor at `scale` times the output size.
-    fn analyse(&self, engine: &Engine, prepared: &Prepared, scale: u32) -> Result<Analysed> {
+    fn analyse(&self, engine: &Engine, prepared: &PreparedMesh, scale: u32) -> Result<Analysed> {
         let (w, h) = self.size;
         let t = std::time::Instant::now();
         let camera = self.camera.frame(&prepared.points, w * scale, h * scale)?;
@@ -333,7 +338,7 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
     if let Some(raw) = &job.raw {
         outputs.push((raw.as_path(), "exr"));
     }
-    v.check(engine, &outputs)?;
+    v.check(engine, &outputs, &[])?;
     let prepared = v.prepare(engine, None)?;
     let k = v.supersample;
     let a = v.analyse(engine, &prepared, k)?;
@@ -397,12 +402,11 @@ impl RenderJob {
 pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     let v = &job.view;
     job.check()?;
-    let mut inputs_env = vec![];
-    if let EnvSource::File(p) = &job.env {
-        inputs_env.push(p.as_path());
-    }
-    check_output(&job.output, "png|svg|exr", &inputs_env)?;
-    v.check(engine, &[(job.output.as_path(), "png|svg|exr")])?;
+    let env_file: Vec<&Path> = match &job.env {
+        EnvSource::File(p) => vec![p.as_path()],
+        _ => vec![],
+    };
+    v.check(engine, &[(job.output.as_path(), "png|svg|exr")], &env_file)?;
     if job.compare && extension(&job.output) != "png" {
         return Err(Error::input(&job.output, "--compare writes a PNG"));
     }
@@ -499,21 +503,17 @@ pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeP
 
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
 pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
-    v.check(engine, &[(output, "png|svg")])?;
+    v.check(engine, &[(output, "png|svg")], &[])?;
     let prepared = v.prepare(engine, None)?;
     let (w, h) = v.size;
     let k = v.supersample;
     let camera = v.camera.frame(&prepared.points, w * k, h * k)?;
     let gb = engine.gbuffer(&prepared.mesh, &camera)?.download(&engine.gpu)?;
     let lines = v.find_lines(&gb);
-    let fill = match v.background {
-        Background::Transparent => [0; 4],
-        Background::Color([r, g, b]) => [r, g, b, 255],
-    };
     let files = if extension(output) == "svg" {
         vec![(output, svg::document(&lines, &v.lines.style, w, h, None).into_bytes())]
     } else {
-        let canvas = RgbaImage::from_pixel(w, h, image::Rgba(fill));
+        let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
         vec![(output, export::encode_png(output, &stroke::draw_over(&canvas, &lines, &v.lines.style))?)]
     };
     export::write_files(&files)

@@ -36,6 +36,16 @@ impl std::str::FromStr for Background {
     }
 }
 
+impl Background {
+    /// The background as one sRGB pixel with alpha.
+    pub fn rgba(self) -> [u8; 4] {
+        match self {
+            Background::Transparent => [0; 4],
+            Background::Color([r, g, b]) => [r, g, b, 255],
+        }
+    }
+}
+
 /// Settings of the curvature view.
 #[derive(Clone, Copy, Debug)]
 pub struct CurvatureStyle {
@@ -90,10 +100,7 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
     let mut img = RgbaImage::new(desc.width, desc.height);
     for (i, px) in img.pixels_mut().enumerate() {
         if !gb.covered(i) {
-            px.0 = match style.background {
-                Background::Transparent => [0; 4],
-                Background::Color([r, g, b]) => [r, g, b, 255],
-            };
+            px.0 = style.background.rgba();
             continue;
         }
         let mut c = diverging((desc.mean(i) / style.range).tanh());

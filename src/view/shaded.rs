@@ -47,10 +47,7 @@ pub fn render(radiance: &[[f32; 4]], gb: &GBuffer, tonemap: Tonemap, background:
             let c = radiance[i];
             [to_srgb8(tonemap.apply(c[0])), to_srgb8(tonemap.apply(c[1])), to_srgb8(tonemap.apply(c[2])), 255]
         } else {
-            match background {
-                Background::Transparent => [0; 4],
-                Background::Color([r, g, b]) => [r, g, b, 255],
-            }
+            background.rgba()
         };
     }
     img
