@@ -169,15 +169,9 @@ pub struct RenderJob {
     pub output: PathBuf,
 }
 
-/// Loads a mesh by extension.
+/// Loads a mesh by extension (see [`crate::scene::formats`]).
 pub fn load_mesh(path: &Path) -> Result<Mesh> {
-    if path.is_dir() {
-        return Err(Error::input(path, "is a directory, not a mesh file"));
-    }
-    match extension(path).as_str() {
-        "obj" => Mesh::load_obj(path),
-        other => Err(Error::input(path, format!("unsupported mesh format '.{other}' (expected .obj)"))),
-    }
+    Mesh::load(path)
 }
 
 fn extension(path: &Path) -> String {

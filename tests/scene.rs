@@ -29,7 +29,7 @@ fn mtl_kd_and_vertex_colours_become_the_base_colour() {
         "mtllib paint.mtl\nusemtl red\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n",
     )
     .unwrap();
-    let mesh = Mesh::load_obj(&obj).unwrap();
+    let mesh = Mesh::load(&obj).unwrap();
     for a in albedo_at_centre(&mesh) {
         assert!((Vec3::from(a) - Vec3::new(0.8, 0.1, 0.05)).abs().max_element() < 2e-3, "Kd: {a:?}");
     }
@@ -40,7 +40,7 @@ fn mtl_kd_and_vertex_colours_become_the_base_colour() {
         "v -1 -1 0 1 0.5 0\nv 1 -1 0 1 0.5 0\nv 1 1 0 1 0.5 0\nv -1 1 0 1 0.5 0\nf 1 2 3\nf 1 3 4\n",
     )
     .unwrap();
-    let mesh = Mesh::load_obj(&obj).unwrap();
+    let mesh = Mesh::load(&obj).unwrap();
     for a in albedo_at_centre(&mesh) {
         assert!(
             (Vec3::from(a) - Vec3::new(1.0, 0.214, 0.0)).abs().max_element() < 3e-3,
@@ -50,7 +50,7 @@ fn mtl_kd_and_vertex_colours_become_the_base_colour() {
     // A missing MTL is no error: the default colour applies.
     let obj = dir.path().join("nomtl.obj");
     std::fs::write(&obj, "mtllib gone.mtl\nusemtl x\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n").unwrap();
-    assert!(Mesh::load_obj(&obj).unwrap().colors.is_none());
+    assert!(Mesh::load(&obj).unwrap().colors.is_none());
 }
 
 #[test]

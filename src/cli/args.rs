@@ -132,7 +132,7 @@ pub struct CameraArgs {
 /// Model, camera, image and descriptor options shared by the rendering verbs.
 #[derive(Args, Debug)]
 pub struct ViewArgs {
-    /// OBJ mesh; without it, the built-in Stanford bunny.
+    /// Mesh file (.obj, .ply, .off, .gltf, .glb); without it, the built-in Stanford bunny.
     pub model: Option<PathBuf>,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
@@ -357,7 +357,7 @@ pub struct BatchArgs {
 /// `lightwarp turntable`.
 #[derive(Args, Debug)]
 pub struct TurntableArgs {
-    /// OBJ mesh; without it, the built-in bunny.
+    /// Mesh file (.obj, .ply, .off, .gltf, .glb); without it, the built-in bunny.
     pub model: Option<PathBuf>,
     /// The animated PNG; frames go beside it as NAME_0001.png, …
     #[arg(short, long, default_value = "turntable.png")]

@@ -1,6 +1,7 @@
 //! The scene: a triangle mesh with per-corner normals and the camera that looks at it.
 
 pub mod camera;
+pub mod formats;
 pub mod mesh;
 pub mod normals;
 pub mod procedural;
