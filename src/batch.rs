@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 /// One picture to make.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BatchJob {
-    /// The model.
+    /// The model, or a normal image.
     pub input: PathBuf,
     /// The style preset.
     pub style: String,
@@ -63,6 +63,12 @@ pub fn inputs(patterns: &[String], manifest: Option<&Path>) -> Result<Vec<PathBu
         return Err(Error::Invalid("batch: no inputs (give files, glob patterns or --manifest)".into()));
     }
     Ok(out)
+}
+
+/// Whether a batch input is a normal image (by extension) rather than a mesh.
+pub fn is_normal_image(path: &Path) -> bool {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    matches!(ext.as_str(), "png" | "webp" | "exr")
 }
 
 /// Every input crossed with every style, named `OUTDIR/STEM-STYLE.EXT`.

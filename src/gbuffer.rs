@@ -112,19 +112,24 @@ impl GpuGBuffer {
         }
     }
 
-    /// Uploads a CPU G-buffer (synthetic inputs, normal maps).
+    /// Uploads a CPU G-buffer (synthetic inputs, normal images), albedo included.
     pub fn upload(gpu: &Gpu, gb: &GBuffer) -> Self {
         let out = Self::create(gpu, gb.width, gb.height, gb.footprint);
-        gpu.queue.write_texture(
-            out.texture.as_image_copy(),
-            bytemuck::cast_slice(&gb.texels),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(gb.width * 16),
-                rows_per_image: None,
-            },
-            out.texture.size(),
-        );
+        let write = |texture: &wgpu::Texture, bytes: &[u8], texel: u32| {
+            gpu.queue.write_texture(
+                texture.as_image_copy(),
+                bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(gb.width * texel),
+                    rows_per_image: None,
+                },
+                texture.size(),
+            )
+        };
+        write(&out.texture, bytemuck::cast_slice(&gb.texels), 16);
+        let albedo: Vec<half::f16> = gb.albedo.iter().flatten().map(|&v| half::f16::from_f32(v)).collect();
+        write(&out.albedo, bytemuck::cast_slice(&albedo), 8);
         out
     }
 

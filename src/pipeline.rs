@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
+use crate::scene::normal_image::{NormalImage, NormalImageSpec};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
@@ -68,8 +69,10 @@ impl std::str::FromStr for AnalysisDevice {
 /// What every rendering verb shares: the model, the camera, the image and the descriptor.
 #[derive(Clone, Debug)]
 pub struct ViewSpec {
-    /// OBJ file; `None` renders the built-in bunny.
+    /// Mesh file; `None` renders the built-in bunny (unless `image` is given).
     pub model: Option<PathBuf>,
+    /// A normal image instead of a mesh; it sets the picture size.
+    pub image: Option<NormalImageSpec>,
     /// How normals are made.
     pub normals: NormalMode,
     /// Loop subdivision of the mesh before rendering (creases kept).
@@ -194,6 +197,14 @@ pub fn check_output(output: &Path, expected: &str, inputs: &[&Path]) -> Result<(
     Ok(())
 }
 
+/// What a view shows.
+enum Subject {
+    /// A mesh ready to rasterize.
+    Mesh(Arc<PreparedMesh>),
+    /// A decoded normal image.
+    Image(NormalImage),
+}
+
 /// One analysed view: the G-buffer on both sides and the descriptor on both sides.
 struct Analysed {
     gpu_gb: GpuGBuffer,
@@ -207,7 +218,11 @@ impl ViewSpec {
     /// Everything that can be checked before any work: outputs, parameters, sizes.
     /// `more_inputs` are the job's own inputs (an environment map) that no output may replace.
     fn check(&self, engine: &Engine, outputs: &[(&Path, &str)], more_inputs: &[&Path]) -> Result<()> {
+        if self.model.is_some() && self.image.is_some() {
+            return Err(Error::Invalid("give a mesh or --normals, not both".into()));
+        }
         let mut inputs: Vec<&Path> = self.model.iter().map(|p| p.as_path()).collect();
+        inputs.extend(self.image.iter().flat_map(NormalImageSpec::files));
         inputs.extend_from_slice(more_inputs);
         if let crate::Importance::Map(p) = &self.analysis.importance {
             inputs.push(p);
@@ -229,12 +244,36 @@ impl ViewSpec {
         engine.check_size(w * k, h * k)
     }
 
-    fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Arc<PreparedMesh>> {
+    /// The view with the picture size a normal image imposes.
+    fn sized(&self) -> Result<ViewSpec> {
+        let mut v = self.clone();
+        if let Some(image) = &self.image {
+            v.size = image.size()?;
+        }
+        Ok(v)
+    }
+
+    /// Loads what the view shows: the mesh (kept by the engine for the next view of it) or
+    /// the normal image; `color` overrides the base colour.
+    fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Subject> {
+        if let Some(spec) = &self.image {
+            let mut image = NormalImage::load(spec)?;
+            log::info!(
+                "{}: {:?} normals, mask from {}",
+                spec.normals.display(),
+                image.encoding,
+                image.mask_source
+            );
+            if let (Some(c), None) = (color, &image.albedo) {
+                image.albedo = Some(vec![c; image.normals.len()]);
+            }
+            return Ok(Subject::Image(image));
+        }
         // The file's identity and everything that shapes the uploaded mesh.
         let stamp =
             self.model.as_ref().map(|p| std::fs::metadata(p).ok().map(|m| (m.len(), m.modified().ok())));
         let key = format!("{:?} {stamp:?} {:?} {:?} {color:?}", self.model, self.normals, self.subdivide);
-        engine.prepared_mesh(key, || self.load_prepared(engine, color))
+        Ok(Subject::Mesh(engine.prepared_mesh(key, || self.load_prepared(engine, color))?))
     }
 
     fn load_prepared(&self, engine: &Engine, color: Option<Vec3>) -> Result<PreparedMesh> {
@@ -299,14 +338,35 @@ impl ViewSpec {
         self.lines.draw || self.lines.svg.is_some() || extension(output) == "svg"
     }
 
-    /// G-buffer and descriptor at `scale` times the output size.
-    fn analyse(&self, engine: &Engine, prepared: &PreparedMesh, scale: u32) -> Result<Analysed> {
-        let (w, h) = self.size;
+    /// The G-buffer at `scale` times the output size, on both sides, and its camera.
+    fn gbuffer(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        scale: u32,
+    ) -> Result<(Camera, GpuGBuffer, GBuffer)> {
+        let (w, h) = (self.size.0 * scale, self.size.1 * scale);
         let t = std::time::Instant::now();
-        let camera = self.camera.frame(&prepared.points, w * scale, h * scale)?;
-        let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
-        let gb = gpu_gb.download(&engine.gpu)?;
-        log::info!("gbuffer {}x{}: {:.1} ms", w * scale, h * scale, t.elapsed().as_secs_f64() * 1e3);
+        let out = match subject {
+            Subject::Mesh(prepared) => {
+                let camera = self.camera.frame(&prepared.points, w, h)?;
+                let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
+                let gb = gpu_gb.download(&engine.gpu)?;
+                (camera, gpu_gb, gb)
+            }
+            Subject::Image(image) => {
+                engine.check_size(w, h)?;
+                let gb = image.gbuffer(scale);
+                (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb)
+            }
+        };
+        log::info!("gbuffer {w}x{h}: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        Ok(out)
+    }
+
+    /// G-buffer and descriptor at `scale` times the output size.
+    fn analyse(&self, engine: &Engine, subject: &Subject, scale: u32) -> Result<Analysed> {
+        let (camera, gpu_gb, gb) = self.gbuffer(engine, subject, scale)?;
         let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
@@ -327,21 +387,21 @@ impl ViewSpec {
 /// Runs a curvature job: the PNG is rendered at `supersample`² samples per pixel and
 /// filtered down; the raw EXR holds the descriptor at the output size itself.
 pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
-    let v = &job.view;
+    let v = &job.view.sized()?;
     let mut outputs = vec![(job.output.as_path(), "png|svg")];
     if let Some(raw) = &job.raw {
         outputs.push((raw.as_path(), "exr"));
     }
     v.check(engine, &outputs, &[])?;
-    let prepared = v.prepare(engine, None)?;
+    let subject = v.prepare(engine, None)?;
     let k = v.supersample;
-    let a = v.analyse(engine, &prepared, k)?;
+    let a = v.analyse(engine, &subject, k)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
     let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
     let mut files = v.picture_files(&job.output, picture, &lines)?;
     if let Some(raw) = &job.raw {
-        let a = if k == 1 { a } else { v.analyse(engine, &prepared, 1)? };
+        let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
         files.push((raw.as_path(), export::encode_raw(raw, &a.gb, &a.desc)?));
     }
     export::write_files(&files)
@@ -394,7 +454,7 @@ impl RenderJob {
 
 /// Runs a render job; returns warnings for the user (e.g. clamped environment texels).
 pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
-    let v = &job.view;
+    let v = &job.view.sized()?;
     job.check()?;
     let env_file: Vec<&Path> = match &job.env {
         EnvSource::File(p) => vec![p.as_path()],
@@ -413,9 +473,9 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     let (env, warnings) = load_env(&job.env, job.exposure)?;
     let lights = env.median_cut(job.lights);
     let gpu_env = GpuEnv::upload(&engine.gpu, &env, &lights);
-    let prepared = v.prepare(engine, job.color)?;
+    let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
-    let a = v.analyse(engine, &prepared, k)?;
+    let a = v.analyse(engine, &subject, k)?;
     let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
     let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
         let params = ShadeParams::new(
@@ -497,12 +557,11 @@ pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeP
 
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
 pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
+    let v = &v.sized()?;
     v.check(engine, &[(output, "png|svg")], &[])?;
-    let prepared = v.prepare(engine, None)?;
+    let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
-    let k = v.supersample;
-    let camera = v.camera.frame(&prepared.points, w * k, h * k)?;
-    let gb = engine.gbuffer(&prepared.mesh, &camera)?.download(&engine.gpu)?;
+    let (_, _, gb) = v.gbuffer(engine, &subject, v.supersample)?;
     let lines = v.find_lines(&gb);
     let files = if extension(output) == "svg" {
         vec![(output, svg::document(&lines, &v.lines.style, w, h, None).into_bytes())]

@@ -5,6 +5,7 @@ use glam::{Vec2, Vec3};
 use lightwarp::analysis::{AnalysisParams, Importance};
 use lightwarp::lines::{LineParams, LineStyle};
 use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
+use lightwarp::scene::normal_image::NormalImageSpec;
 use lightwarp::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use lightwarp::shading::Material;
 use lightwarp::stylize::quantize::{Bilateral, QuantizeParams};
@@ -134,7 +135,27 @@ pub struct CameraArgs {
 pub struct ViewArgs {
     /// Mesh file (.obj, .ply, .off, .gltf, .glb); without it, the built-in Stanford bunny.
     pub model: Option<PathBuf>,
-    /// Image size WxH.
+    /// A normal image (PNG, WebP, EXR) instead of a mesh: view-space normals as the camera
+    /// sees them; the picture takes its size.
+    #[arg(long, conflicts_with = "model")]
+    pub normals: Option<PathBuf>,
+    /// Surface mask for --normals, white = surface (default: its alpha, pixels without a
+    /// normal, or a flat background around the corners).
+    #[arg(long, requires = "normals")]
+    pub mask: Option<PathBuf>,
+    /// Base colour image for --normals (sRGB PNG/WebP or linear EXR).
+    #[arg(long, requires = "normals")]
+    pub albedo: Option<PathBuf>,
+    /// Linear depth for --normals, EXR, in image heights (silhouettes from depth jumps).
+    #[arg(long, requires = "normals")]
+    pub depth: Option<PathBuf>,
+    /// How --normals colours encode normals: auto, linear (n/2 + 1/2), srgb or signed.
+    #[arg(long, default_value = "auto")]
+    pub normal_encoding: String,
+    /// Green channel of --normals: up (OpenGL) or down (DirectX).
+    #[arg(long, default_value = "up")]
+    pub green: String,
+    /// Image size WxH (with --normals, the image's own size is used).
     #[arg(long, default_value = "800x600")]
     pub size: String,
     #[command(flatten)]
@@ -323,7 +344,8 @@ pub struct QuantizeFileArgs {
 /// `lightwarp batch`.
 #[derive(Args, Debug)]
 pub struct BatchArgs {
-    /// Model files or glob patterns (quote them to let lightwarp expand them).
+    /// Mesh files, normal images (.png, .webp, .exr) or glob patterns (quote them to let
+    /// lightwarp expand them).
     pub inputs: Vec<String>,
     /// A file listing models, one per line (# comments).
     #[arg(long)]
@@ -340,9 +362,15 @@ pub struct BatchArgs {
     /// Output format: png or svg.
     #[arg(long, default_value = "png")]
     pub ext: String,
-    /// Picture size.
+    /// Picture size (normal images keep their own).
     #[arg(long, default_value = "800x600")]
     pub size: String,
+    /// How normal images encode normals: auto, linear, srgb or signed.
+    #[arg(long, default_value = "auto")]
+    pub normal_encoding: String,
+    /// Green channel of normal images: up (OpenGL) or down (DirectX).
+    #[arg(long, default_value = "up")]
+    pub green: String,
     /// Render only the K-th of N slices of the job list (K/N, 1-based).
     #[arg(long)]
     pub shard: Option<String>,
@@ -505,8 +533,19 @@ impl ViewArgs {
                 self.crease_angle
             )));
         }
+        let image = self.normals.as_ref().map(|normals| -> Result<NormalImageSpec> {
+            Ok(NormalImageSpec {
+                normals: normals.clone(),
+                mask: self.mask.clone(),
+                albedo: self.albedo.clone(),
+                depth: self.depth.clone(),
+                encoding: self.normal_encoding.parse()?,
+                green: self.green.parse()?,
+            })
+        });
         Ok(ViewSpec {
             model: self.model.clone(),
+            image: image.transpose()?,
             normals: if self.flat {
                 NormalMode::Flat
             } else {

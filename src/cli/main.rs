@@ -182,24 +182,24 @@ fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
     std::fs::create_dir_all(&b.outdir).map_err(|e| lightwarp::Error::io(&b.outdir, e))?;
     let engine = engine(cli)?;
     let run_one = |job: &lightwarp::batch::BatchJob| -> Result<()> {
-        let mut argv: Vec<String> = ["lightwarp", "render"].map(String::from).to_vec();
-        argv.push(job.input.to_string_lossy().into_owned());
-        argv.extend([
-            "--style".to_string(),
-            job.style.clone(),
-            "-o".into(),
-            job.output.to_string_lossy().into_owned(),
-        ]);
-        argv.extend(["--size".to_string(), b.size.clone()]);
+        let mut extra = vec!["--size".to_string(), b.size.clone()];
         for s in &b.set {
-            argv.extend(["--set".to_string(), s.clone()]);
+            extra.extend(["--set".to_string(), s.clone()]);
         }
-        let argv = with_style(argv)?;
-        let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
-        let parsed = cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| {
-            lightwarp::Error::Invalid(e.to_string().lines().next().unwrap_or("bad options").to_string())
-        })?;
-        render_verb(&engine, &parsed.command, false)
+        // Pictures are normal images, anything else a mesh.
+        let model = if lightwarp::batch::is_normal_image(&job.input) {
+            extra.extend(["--normals".to_string(), job.input.to_string_lossy().into_owned()]);
+            extra.extend([
+                "--normal-encoding".to_string(),
+                b.normal_encoding.clone(),
+                "--green".into(),
+                b.green.clone(),
+            ]);
+            None
+        } else {
+            Some(job.input.as_path())
+        };
+        render_one(&engine, model, &job.style, &job.output, &extra)
     };
     let quiet = b.quiet;
     let progress = |i: usize, n: usize, o: &lightwarp::batch::Outcome| {

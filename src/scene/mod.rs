@@ -3,6 +3,7 @@
 pub mod camera;
 pub mod formats;
 pub mod mesh;
+pub mod normal_image;
 pub mod normals;
 pub mod procedural;
 pub mod subdivide;

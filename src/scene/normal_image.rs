@@ -1,0 +1,425 @@
+//! Image inputs: a picture of normals (a normal map, an RGBN capture, a render pass) instead
+//! of a mesh. The descriptor needs only normals and depth (Section 4.4), so such an image
+//! becomes a G-buffer directly.
+//!
+//! The image is taken as seen by the camera: its normals are in view space (x right, y up
+//! with `--green up`, z towards the viewer), the view is orthographic and the image height is
+//! one unit. Without a depth image the surface is a constant depth and silhouettes come from
+//! the mask's outline. Which pixels are surface, first found first:
+//! 1. a `--mask` image (white = surface);
+//! 2. the normal image's alpha, when it is not all opaque;
+//! 3. the pixels whose decoded vector is no normal (zero length, or black in an encoded map);
+//! 4. a flat background: the region of the corners' normal, grown from the corners, when all
+//!    four corners hold the same colour and the region's outline is an object's outline
+//!    (grazing normals just inside it), as in matcap-style captures;
+//! 5. otherwise every pixel.
+
+use crate::error::{Error, Result};
+use crate::gbuffer::{GBuffer, DEFAULT_ALBEDO};
+use crate::scene::{Camera, CameraSpec};
+use glam::{Vec2, Vec3};
+use std::path::{Path, PathBuf};
+
+/// How colour values encode normals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalEncoding {
+    /// `signed` for float files with many negative values, `srgb` when the linear reading faces
+    /// many pixels away from the camera and the sRGB one does not, `linear` otherwise.
+    #[default]
+    Auto,
+    /// The values are n·0.5 + 0.5 (the usual 8- and 16-bit normal map).
+    Linear,
+    /// The values are n·0.5 + 0.5 after the sRGB-to-linear curve: a normal map read as a
+    /// colour picture and saved to a linear float file.
+    Srgb,
+    /// The values are n itself, in [−1, 1] (float render passes).
+    Signed,
+}
+
+impl std::str::FromStr for NormalEncoding {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "auto" => Self::Auto,
+            "linear" => Self::Linear,
+            "srgb" => Self::Srgb,
+            "signed" => Self::Signed,
+            _ => {
+                return Err(Error::Invalid(format!(
+                    "--normal-encoding '{s}': expected auto, linear, srgb or signed"
+                )))
+            }
+        })
+    }
+}
+
+/// Which way the green channel points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GreenAxis {
+    /// Green is +y, up the picture (OpenGL, Blender).
+    #[default]
+    Up,
+    /// Green is −y (DirectX, Unreal).
+    Down,
+}
+
+impl std::str::FromStr for GreenAxis {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "up" | "opengl" => Ok(Self::Up),
+            "down" | "directx" => Ok(Self::Down),
+            _ => Err(Error::Invalid(format!("--green '{s}': expected up (OpenGL) or down (DirectX)"))),
+        }
+    }
+}
+
+/// What the user gives: the files and how to read them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalImageSpec {
+    /// The normals: PNG (8 or 16 bit), WebP or EXR.
+    pub normals: PathBuf,
+    /// Surface mask (white = surface).
+    pub mask: Option<PathBuf>,
+    /// Base colour (sRGB PNG/WebP, or linear EXR).
+    pub albedo: Option<PathBuf>,
+    /// Linear depth in image heights, EXR (first of the channels Z, depth, Y, R, or the only one).
+    pub depth: Option<PathBuf>,
+    /// How values encode normals.
+    pub encoding: NormalEncoding,
+    /// Green channel convention.
+    pub green: GreenAxis,
+}
+
+impl NormalImageSpec {
+    /// Every file the spec reads (no output may replace one).
+    pub fn files(&self) -> Vec<&Path> {
+        let mut v = vec![self.normals.as_path()];
+        v.extend([&self.mask, &self.albedo, &self.depth].into_iter().flatten().map(PathBuf::as_path));
+        v
+    }
+
+    /// The picture size, read from the header only.
+    pub fn size(&self) -> Result<(u32, u32)> {
+        image::image_dimensions(&self.normals)
+            .map_err(|e| Error::input(&self.normals, format!("not a readable normal image: {e}")))
+    }
+}
+
+/// A decoded normal image: unit view-space normals where there is surface.
+#[derive(Clone, Debug)]
+pub struct NormalImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Unit normals, `None` off the surface; rows downwards.
+    pub normals: Vec<Option<Vec3>>,
+    /// Linear base colour per pixel.
+    pub albedo: Option<Vec<Vec3>>,
+    /// Depth per pixel (image heights), when given.
+    pub depth: Option<Vec<f32>>,
+    /// The encoding used (`Auto` resolved).
+    pub encoding: NormalEncoding,
+    /// Where the mask came from, for the log.
+    pub mask_source: &'static str,
+}
+
+impl NormalImage {
+    /// Reads and decodes the files of `spec`.
+    pub fn load(spec: &NormalImageSpec) -> Result<NormalImage> {
+        let path = &spec.normals;
+        let img = read_picture(path, "normal image")?;
+        let (width, height) = (img.width(), img.height());
+        let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
+        let raw: Vec<[f32; 4]> = img.to_rgba32f().pixels().map(|p| p.0).collect();
+        if raw.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(Error::input(path, "the normal image holds NaN or infinite values"));
+        }
+        let encoding = match spec.encoding {
+            NormalEncoding::Auto => guess_encoding(&raw, is_float),
+            e => e,
+        };
+        let flip = if spec.green == GreenAxis::Down { -1.0 } else { 1.0 };
+        let decoded: Vec<Vec3> = raw
+            .iter()
+            .map(|p| {
+                let n = decode(Vec3::new(p[0], p[1], p[2]), encoding);
+                Vec3::new(n.x, n.y * flip, n.z)
+            })
+            .collect();
+        let (mask, mask_source) = match &spec.mask {
+            Some(m) => (read_mask(m, width, height)?, "the mask image"),
+            None => auto_mask(&raw, &decoded, img.color().has_alpha(), width, height),
+        };
+        let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
+        let normals = decoded
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0 && d[i].is_finite());
+                // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
+                on.then(|| n.try_normalize()).flatten()
+            })
+            .collect::<Vec<_>>();
+        if normals.iter().all(Option::is_none) {
+            return Err(Error::input(path, format!("no pixel is surface (mask from {mask_source})")));
+        }
+        let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
+        Ok(NormalImage { width, height, normals, albedo, depth, encoding, mask_source })
+    }
+
+    /// The orthographic front camera of the image at `scale` times its size.
+    pub fn camera(&self, scale: u32) -> Result<Camera> {
+        let spec = CameraSpec {
+            ortho: Some(Some(1.0)),
+            look_at: Some((Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, Vec3::Y)),
+            ..Default::default()
+        };
+        let corners = [Vec3::new(-1.0, -1.0, -1.0), Vec3::ONE];
+        spec.frame(&corners, self.width * scale, self.height * scale)
+    }
+
+    /// The G-buffer at `scale` times the image size: normals (renormalised), depth, albedo
+    /// and coverage interpolated bilinearly over the surface pixels only, so supersampling
+    /// smooths the outline instead of blurring the background into it.
+    pub fn gbuffer(&self, scale: u32) -> GBuffer {
+        let (w, h) = (self.width * scale, self.height * scale);
+        let mut gb = GBuffer::new(w, h, (0.0, 1.0 / h as f32));
+        for (i, (t, a)) in gb.texels.iter_mut().zip(&mut gb.albedo).enumerate() {
+            let (x, y) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+            // Source pixel coordinates of this pixel's centre.
+            let s = Vec2::new((x + 0.5) / scale as f32 - 0.5, (y + 0.5) / scale as f32 - 0.5);
+            if let Some((n, d, c)) = self.sample(s) {
+                *t = [n.x, n.y, n.z, d];
+                *a = [c.x, c.y, c.z, 1.0];
+            }
+        }
+        gb
+    }
+
+    /// Bilinear sample at source coordinates `s` (pixel centres at integers): normal, depth
+    /// and albedo, or `None` where less than half the footprint is surface.
+    fn sample(&self, s: Vec2) -> Option<(Vec3, f32, Vec3)> {
+        let (x0, y0) = (s.x.floor(), s.y.floor());
+        let (fx, fy) = (s.x - x0, s.y - y0);
+        let (mut cover, mut n, mut d, mut c) = (0.0, Vec3::ZERO, 0.0, Vec3::ZERO);
+        for (dx, dy, wgt) in [
+            (0, 0, (1.0 - fx) * (1.0 - fy)),
+            (1, 0, fx * (1.0 - fy)),
+            (0, 1, (1.0 - fx) * fy),
+            (1, 1, fx * fy),
+        ] {
+            let px = (x0 as i64 + dx).clamp(0, self.width as i64 - 1) as usize;
+            let py = (y0 as i64 + dy).clamp(0, self.height as i64 - 1) as usize;
+            let i = py * self.width as usize + px;
+            if let Some(ni) = self.normals[i] {
+                cover += wgt;
+                n += ni * wgt;
+                d += self.depth.as_ref().map_or(1.0, |v| v[i]) * wgt;
+                c += self.albedo.as_ref().map_or(Vec3::from(DEFAULT_ALBEDO), |v| v[i]) * wgt;
+            }
+        }
+        (cover >= 0.5).then(|| Some((n.try_normalize()?, d / cover, c / cover))).flatten()
+    }
+
+    /// Whether the file gave base colours.
+    pub fn has_albedo(&self) -> bool {
+        self.albedo.is_some()
+    }
+}
+
+fn decode(v: Vec3, encoding: NormalEncoding) -> Vec3 {
+    match encoding {
+        NormalEncoding::Signed => v,
+        NormalEncoding::Srgb => v.map(linear_to_srgb) * 2.0 - 1.0,
+        NormalEncoding::Linear | NormalEncoding::Auto => v * 2.0 - 1.0,
+    }
+}
+
+fn linear_to_srgb(v: f32) -> f32 {
+    if v <= 0.003_130_8 {
+        v * 12.92
+    } else {
+        1.055 * v.max(0.0).powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// `Auto` made concrete (see [`NormalEncoding::Auto`]): a view-space normal faces the camera,
+/// so a reading that turns many pixels away is the wrong one.
+fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
+    // Lossy float codecs (DWAB) leave tiny negatives in encoded maps; signed data has many.
+    let negative = raw.iter().filter(|p| p[..3].iter().any(|&v| v < -0.01)).count();
+    if is_float && negative * 100 > raw.len() {
+        return NormalEncoding::Signed;
+    }
+    let away = |e: NormalEncoding| {
+        let n = raw.iter().filter(|p| {
+            let n = decode(Vec3::new(p[0], p[1], p[2]), e);
+            n.length() > 0.5 && n.z < -0.1 * n.length()
+        });
+        n.count() as f32 / raw.len() as f32
+    };
+    if away(NormalEncoding::Linear) > 0.02 && away(NormalEncoding::Srgb) < 0.002 {
+        log::warn!(
+            "the normals read as sRGB-encoded (a linear reading faces {:.0}% of pixels away); \
+             pass --normal-encoding to choose",
+            away(NormalEncoding::Linear) * 100.0
+        );
+        NormalEncoding::Srgb
+    } else {
+        NormalEncoding::Linear
+    }
+}
+
+/// The mask when no mask image is given (the module's list, steps 2 to 5).
+fn auto_mask(
+    raw: &[[f32; 4]],
+    decoded: &[Vec3],
+    has_alpha: bool,
+    w: u32,
+    h: u32,
+) -> (Vec<bool>, &'static str) {
+    if has_alpha && raw.iter().any(|p| p[3] < 0.5) {
+        return (raw.iter().map(|p| p[3] >= 0.5).collect(), "the alpha channel");
+    }
+    // A unit normal's encoding is never black, nor the zero vector.
+    let is_normal = |n: &Vec3| (0.5..=1.5).contains(&n.length());
+    if decoded.iter().any(|n| !is_normal(n)) {
+        return (decoded.iter().map(is_normal).collect(), "the pixels without a normal");
+    }
+    if let Some(bg) = flat_background(raw, decoded, w, h) {
+        return (bg.iter().map(|b| !b).collect(), "the flat background around the corners");
+    }
+    (vec![true; raw.len()], "nothing: every pixel is surface")
+}
+
+/// The region of the corners' normal, grown from the corners (4-connected) while normals
+/// stay within [`BACKGROUND_ANGLE`] of it, when all four corners hold the same colour and
+/// the region's outline is an object's outline: the normals just inside it graze the view
+/// (a quarter of them with nz below 0.5). A flat plate with bumps, whose flat part also holds one colour,
+/// meets its bumps at gentle slopes and keeps its flat part as surface.
+fn flat_background(raw: &[[f32; 4]], decoded: &[Vec3], w: u32, h: u32) -> Option<Vec<bool>> {
+    let (w, h) = (w as usize, h as usize);
+    let corners = [0, w - 1, (h - 1) * w, h * w - 1];
+    // The same colour within about one 8-bit step, not merely a similar normal.
+    let key = raw[0];
+    if !corners.iter().all(|&i| (0..3).all(|c| (raw[i][c] - key[c]).abs() < 1e-3)) {
+        return None;
+    }
+    let flat = decoded[0].try_normalize()?;
+    let cos_max = BACKGROUND_ANGLE.to_radians().cos();
+    // Lossy codecs ring next to the outline, so growth allows a little deviation.
+    let same = |j: usize| decoded[j].normalize_or_zero().dot(flat) >= cos_max;
+    let neighbours = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        [
+            (x > 0).then(|| i - 1),
+            (x + 1 < w).then(|| i + 1),
+            (y > 0).then(|| i - w),
+            (y + 1 < h).then(|| i + w),
+        ]
+        .into_iter()
+        .flatten()
+    };
+    let mut bg = vec![false; raw.len()];
+    let mut stack: Vec<usize> = corners.to_vec();
+    corners.iter().for_each(|&i| bg[i] = true);
+    while let Some(i) = stack.pop() {
+        for j in neighbours(i) {
+            if !bg[j] && same(j) {
+                bg[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    // Ringing lossy codecs leave next to a sharp outline: a few pixels more, more loosely.
+    let loose = LOOSE_BACKGROUND_ANGLE.to_radians().cos();
+    for _ in 0..3 {
+        let grow: Vec<usize> = (0..raw.len())
+            .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
+            .filter(|&i| decoded[i].normalize_or_zero().dot(flat) >= loose)
+            .collect();
+        grow.iter().for_each(|&i| bg[i] = true);
+    }
+    let mut rim: Vec<f32> = (0..raw.len())
+        .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
+        .map(|i| decoded[i].normalize_or_zero().dot(flat))
+        .collect();
+    if rim.is_empty() {
+        return None;
+    }
+    // Anti-aliased outline pixels blend both sides, so a quarter of grazing ones suffices.
+    rim.sort_by(f32::total_cmp);
+    (rim[rim.len() / 4] < 0.5).then_some(bg)
+}
+
+/// How far (degrees) a background normal may stray from the corners' normal.
+const BACKGROUND_ANGLE: f32 = 3.0;
+/// The same, for the three pixels next to the region found with [`BACKGROUND_ANGLE`].
+const LOOSE_BACKGROUND_ANGLE: f32 = 20.0;
+
+/// Any picture the image crate reads, by content; errors name the file and what it is for.
+fn read_picture(path: &Path, what: &str) -> Result<image::DynamicImage> {
+    image::ImageReader::open(path)
+        .map_err(|e| Error::io(path, e))?
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?
+        .decode()
+        .map_err(|e| Error::input(path, format!("not a readable {what} (PNG, WebP or EXR): {e}")))
+}
+
+fn check_size(path: &Path, what: &str, got: (u32, u32), want: (u32, u32)) -> Result<()> {
+    if got != want {
+        return Err(Error::input(
+            path,
+            format!("the {what} is {}x{}, the normal image {}x{}", got.0, got.1, want.0, want.1),
+        ));
+    }
+    Ok(())
+}
+
+fn read_mask(path: &Path, w: u32, h: u32) -> Result<Vec<bool>> {
+    let img = read_picture(path, "mask image")?;
+    check_size(path, "mask", (img.width(), img.height()), (w, h))?;
+    // White and opaque is surface.
+    Ok(img.to_luma_alpha32f().pixels().map(|p| p.0[0] * p.0[1] >= 0.5).collect())
+}
+
+fn read_albedo(path: &Path, w: u32, h: u32) -> Result<Vec<Vec3>> {
+    let img = read_picture(path, "albedo image")?;
+    check_size(path, "albedo", (img.width(), img.height()), (w, h))?;
+    let float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
+    Ok(img
+        .to_rgb32f()
+        .pixels()
+        .map(|p| {
+            let c = Vec3::from(p.0).clamp(Vec3::ZERO, Vec3::ONE);
+            // Integer pictures are sRGB; float files are linear already.
+            if float {
+                c
+            } else {
+                c.map(crate::scene::formats::srgb_to_linear)
+            }
+        })
+        .collect())
+}
+
+fn read_depth(path: &Path, w: u32, h: u32) -> Result<Vec<f32>> {
+    let bad = |msg: String| Error::input(path, msg);
+    let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if !is_exr {
+        return Err(bad("the depth image must be an OpenEXR (.exr) file of linear depth".into()));
+    }
+    let image = exr::prelude::read_first_flat_layer_from_file(path)
+        .map_err(|e| bad(format!("not a readable OpenEXR depth image: {e}")))?;
+    let layer = image.layer_data;
+    check_size(path, "depth image", (layer.size.0 as u32, layer.size.1 as u32), (w, h))?;
+    let list = &layer.channel_data.list;
+    let pick = ["Z", "depth", "Y", "R"]
+        .iter()
+        .find_map(|name| list.iter().find(|c| c.name.to_string().eq_ignore_ascii_case(name)))
+        .or(list.first())
+        .ok_or_else(|| bad("the depth image has no channels".into()))?;
+    Ok(pick.sample_data.values_as_f32().collect())
+}
