@@ -16,6 +16,9 @@ lw render -o "$out/render-exaggerated.png" --size $size --material diffuse --alp
 lw render -o "$out/cartoon.png" --size $size --material diffuse --alpha 0.3 --gamma 0.5 --quantize --lines --background white
 lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.png" --size $size --azimuth 40 --elevation 25 --background white
 lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimuth 40 --elevation 25
+lw curvature --normals tests/data/normalmaps/check_normal_sphere.exr -o "$out/normals-sphere.png" --supersample 1 --background white
+lw curvature --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile.png" --supersample 1
+lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-render.png" --supersample 1 --env tests/data/courtyard_small.hdr --material glossy --compare
 for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done

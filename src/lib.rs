@@ -4,13 +4,21 @@
 //! implementation of *Light Warping for Enhanced Surface Depiction* (Vergne et al. 2009).
 //!
 //! The pipeline, one module per stage (ARCHITECTURE.md has the details):
-//! 1. [`scene`]: a mesh (OBJ) and a camera framed on it;
-//! 2. [`gbuffer`]: view-space normals, linear depth and coverage, rasterized on the GPU;
+//! 1. [`scene`]: a mesh (OBJ, PLY, OFF, glTF) and a camera framed on it, or a normal image
+//!    taken as the camera sees it;
+//! 2. [`gbuffer`]: view-space normals, linear depth, coverage and base colour, rasterized on
+//!    the GPU (or decoded from the normal image);
 //! 3. [`analysis`]: the view-centred multi-scale shape descriptor (Section 4): silhouette
 //!    and crease weights, anisotropic diffusion of the depth gradient, Hessian, principal
 //!    curvatures κu ≥ κv and directions, on the GPU with a CPU twin;
-//! 4. [`view`]: pictures of the descriptor (the curvature view);
-//! 5. [`export`]: PNG and float EXR, written atomically.
+//! 4. [`shading`] with [`warping`]: an HDR environment pre-sampled into lights, warped by
+//!    the curvature and shaded with Ashikhmin–Shirley (Section 5, Eq. 2);
+//! 5. [`stylize`]: Eq. 3 contrast exaggeration and Winnemöller quantization;
+//! 6. [`lines`]: silhouette and crease polylines, stroked with tiny-skia or written as SVG;
+//! 7. [`view`]: pictures of the descriptor (the curvature view) and of the radiance;
+//! 8. [`export`]: PNG, SVG and float EXR, written atomically.
+//!
+//! [`pipeline`] runs whole jobs; [`style`] reads presets; [`batch`] runs many.
 //!
 //! [`Engine`] holds a device and its compiled pipelines, so a batch reuses both.
 
@@ -25,6 +33,7 @@ pub mod export;
 pub mod gbuffer;
 pub mod gpu;
 pub mod lines;
+pub mod picture;
 pub mod pipeline;
 pub mod scene;
 pub mod shading;

@@ -543,13 +543,7 @@ pub fn quantize_image(engine: &Engine, picture: &RgbaImage, q: &QuantizeParams) 
 pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeParams) -> Result<()> {
     check_output(output, "png", &[input])?;
     q.check()?;
-    let img = image::ImageReader::open(input)
-        .map_err(|e| Error::io(input, e))?
-        .with_guessed_format()
-        .map_err(|e| Error::io(input, e))?
-        .decode()
-        .map_err(|e| Error::input(input, format!("not a readable picture: {e}")))?
-        .to_rgba8();
+    let img = crate::picture::read(input, "picture")?.to_rgba8();
     engine.check_size(img.width(), img.height())?;
     let out = quantize_image(engine, &img, q)?;
     export::write_files(&[(output, export::encode_png(output, &out)?)])

@@ -23,8 +23,30 @@ fn spec(normals: PathBuf) -> NormalImageSpec {
         albedo: None,
         depth: None,
         encoding: NormalEncoding::Auto,
-        green: GreenAxis::Up,
+        green: GreenAxis::Auto,
     }
+}
+
+#[test]
+fn the_green_convention_is_found_from_the_curl() {
+    // The sphere capture is OpenGL-style (its name says +y); the tile's round dents only
+    // come out as dents (concave inside a convex rim) with green down.
+    assert_eq!(sphere_capture(GreenAxis::Auto).green, GreenAxis::Up);
+    assert_eq!(NormalImage::load(&spec(data("tile_0000.webp"))).unwrap().green, GreenAxis::Down);
+    // A synthetic DirectX sphere decodes to the true normals.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 64;
+    let want = sphere_normals(n, 28.0);
+    let png = dir.path().join("directx.png");
+    image::RgbImage::from_fn(n, n, |x, y| {
+        let q = |v: f32| ((v * 0.5 + 0.5) * 255.0).round() as u8;
+        want[(y * n + x) as usize].map_or(image::Rgb([0, 0, 0]), |v| image::Rgb([q(v.x), q(-v.y), q(v.z)]))
+    })
+    .save(&png)
+    .unwrap();
+    let img = NormalImage::load(&spec(png)).unwrap();
+    assert_eq!(img.green, GreenAxis::Down);
+    assert!(max_angle(&img, &want) < 1.0);
 }
 
 fn sphere_capture(green: GreenAxis) -> NormalImage {

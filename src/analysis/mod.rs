@@ -160,12 +160,7 @@ impl AnalysisParams {
 }
 
 fn load_importance(path: &Path, width: u32, height: u32) -> Result<Vec<f32>> {
-    let img = image::ImageReader::open(path)
-        .map_err(|e| Error::io(path, e))?
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, e))?
-        .decode()
-        .map_err(|e| Error::input(path, format!("not a readable importance image: {e}")))?;
+    let img = crate::picture::read(path, "importance image")?;
     let grey =
         image::imageops::resize(&img.to_luma32f(), width, height, image::imageops::FilterType::Triangle);
     Ok(grey.into_raw().into_iter().map(|v| v.clamp(0.0, 1.0)).collect())

@@ -152,8 +152,8 @@ pub struct ViewArgs {
     /// How --normals colours encode normals: auto, linear (n/2 + 1/2), srgb or signed.
     #[arg(long, default_value = "auto")]
     pub normal_encoding: String,
-    /// Green channel of --normals: up (OpenGL) or down (DirectX).
-    #[arg(long, default_value = "up")]
+    /// Green channel of --normals: auto (from the normals' curl), up (OpenGL) or down (DirectX).
+    #[arg(long, default_value = "auto")]
     pub green: String,
     /// Image size WxH (with --normals, the image's own size is used).
     #[arg(long, default_value = "800x600")]
@@ -368,8 +368,8 @@ pub struct BatchArgs {
     /// How normal images encode normals: auto, linear, srgb or signed.
     #[arg(long, default_value = "auto")]
     pub normal_encoding: String,
-    /// Green channel of normal images: up (OpenGL) or down (DirectX).
-    #[arg(long, default_value = "up")]
+    /// Green channel of normal images: auto, up (OpenGL) or down (DirectX).
+    #[arg(long, default_value = "auto")]
     pub green: String,
     /// Render only the K-th of N slices of the job list (K/N, 1-based).
     #[arg(long)]

@@ -56,8 +56,12 @@ impl std::str::FromStr for NormalEncoding {
 /// Which way the green channel points.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum GreenAxis {
-    /// Green is +y, up the picture (OpenGL, Blender).
+    /// `down` when the normals only make a surface that way: a true normal field has no curl
+    /// (∂gx/∂y = ∂gy/∂x for the depth gradient g), and a flipped green gives it one. `up`
+    /// where the field cannot tell (shapes aligned with the axes).
     #[default]
+    Auto,
+    /// Green is +y, up the picture (OpenGL, Blender).
     Up,
     /// Green is −y (DirectX, Unreal).
     Down,
@@ -67,9 +71,10 @@ impl std::str::FromStr for GreenAxis {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
         match s {
+            "auto" => Ok(Self::Auto),
             "up" | "opengl" => Ok(Self::Up),
             "down" | "directx" => Ok(Self::Down),
-            _ => Err(Error::Invalid(format!("--green '{s}': expected up (OpenGL) or down (DirectX)"))),
+            _ => Err(Error::Invalid(format!("--green '{s}': expected auto, up (OpenGL) or down (DirectX)"))),
         }
     }
 }
@@ -121,6 +126,8 @@ pub struct NormalImage {
     pub depth: Option<Vec<f32>>,
     /// The encoding used (`Auto` resolved).
     pub encoding: NormalEncoding,
+    /// The green convention used (`Auto` resolved).
+    pub green: GreenAxis,
     /// Where the mask came from, for the log.
     pub mask_source: &'static str,
 }
@@ -129,7 +136,7 @@ impl NormalImage {
     /// Reads and decodes the files of `spec`.
     pub fn load(spec: &NormalImageSpec) -> Result<NormalImage> {
         let path = &spec.normals;
-        let img = read_picture(path, "normal image")?;
+        let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
         let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
         let raw: Vec<[f32; 4]> = img.to_rgba32f().pixels().map(|p| p.0).collect();
@@ -140,18 +147,19 @@ impl NormalImage {
             NormalEncoding::Auto => guess_encoding(&raw, is_float),
             e => e,
         };
-        let flip = if spec.green == GreenAxis::Down { -1.0 } else { 1.0 };
-        let decoded: Vec<Vec3> = raw
-            .iter()
-            .map(|p| {
-                let n = decode(Vec3::new(p[0], p[1], p[2]), encoding);
-                Vec3::new(n.x, n.y * flip, n.z)
-            })
-            .collect();
+        let mut decoded: Vec<Vec3> =
+            raw.iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
         let (mask, mask_source) = match &spec.mask {
             Some(m) => (read_mask(m, width, height)?, "the mask image"),
             None => auto_mask(&raw, &decoded, img.color().has_alpha(), width, height),
         };
+        let green = match spec.green {
+            GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
+            g => g,
+        };
+        if green == GreenAxis::Down {
+            decoded.iter_mut().for_each(|n| n.y = -n.y);
+        }
         let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
         let normals = decoded
             .iter()
@@ -166,7 +174,7 @@ impl NormalImage {
             return Err(Error::input(path, format!("no pixel is surface (mask from {mask_source})")));
         }
         let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
-        Ok(NormalImage { width, height, normals, albedo, depth, encoding, mask_source })
+        Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
     }
 
     /// The orthographic front camera of the image at `scale` times its size.
@@ -272,6 +280,64 @@ fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
     }
 }
 
+/// `GreenAxis::Auto` made concrete: compares the curl of the depth gradient read with green
+/// up against green down. The gradient is box-filtered first (radius [`CURL_BLUR`]) so that
+/// pixel noise of lossy maps, which adds to both readings alike, does not drown the shape.
+fn guess_green(normals: &[Vec3], mask: &[bool], w: usize) -> GreenAxis {
+    let h = normals.len() / w;
+    let g: Vec<Vec2> = normals
+        .iter()
+        .zip(mask)
+        .map(|(n, &m)| if m { -n.truncate() / n.z.max(0.2) } else { Vec2::ZERO })
+        .collect();
+    let g = box_blur(&box_blur(&g, w, h, 1), w, h, w);
+    let r = CURL_BLUR;
+    let inside = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        x > r && y > r && x + r + 1 < w && y + r + 1 < h && mask[i]
+    };
+    let (mut up, mut down) = (0.0f64, 0.0f64);
+    for i in (0..normals.len()).filter(|&i| inside(i)) {
+        if ![i - 1, i + 1, i - w, i + w].iter().all(|&j| mask[j]) {
+            continue;
+        }
+        // View y points up the picture, against the rows.
+        let dgx_dy = (g[i - w].x - g[i + w].x) * 0.5;
+        let dgy_dx = (g[i + 1].y - g[i - 1].y) * 0.5;
+        up += ((dgx_dy - dgy_dx) as f64).powi(2);
+        down += ((dgx_dy + dgy_dx) as f64).powi(2);
+    }
+    if down < CURL_RATIO * up {
+        log::warn!(
+            "the green channel points down (DirectX convention): pass --green up to read it the other way"
+        );
+        GreenAxis::Down
+    } else {
+        GreenAxis::Up
+    }
+}
+
+/// Radius in pixels of the box filter before the curl test.
+const CURL_BLUR: usize = 2;
+/// How much smaller the green-down curl must be to choose it.
+const CURL_RATIO: f64 = 0.5;
+
+/// A box filter of radius [`CURL_BLUR`] along rows (`step` 1) or columns (`step` w).
+fn box_blur(v: &[Vec2], w: usize, h: usize, step: usize) -> Vec<Vec2> {
+    let r = CURL_BLUR as isize;
+    (0..v.len())
+        .map(|i| {
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            let (pos, len) = if step == 1 { (x, w as isize) } else { (y, h as isize) };
+            let sum: Vec2 = (-r..=r)
+                .map(|d| (pos + d).clamp(0, len - 1) - pos)
+                .map(|d| v[(i as isize + d * step as isize) as usize])
+                .sum();
+            sum / (2 * r + 1) as f32
+        })
+        .collect()
+}
+
 /// The mask when no mask image is given (the module's list, steps 2 to 5).
 fn auto_mask(
     raw: &[[f32; 4]],
@@ -359,16 +425,6 @@ const BACKGROUND_ANGLE: f32 = 3.0;
 /// The same, for the three pixels next to the region found with [`BACKGROUND_ANGLE`].
 const LOOSE_BACKGROUND_ANGLE: f32 = 20.0;
 
-/// Any picture the image crate reads, by content; errors name the file and what it is for.
-fn read_picture(path: &Path, what: &str) -> Result<image::DynamicImage> {
-    image::ImageReader::open(path)
-        .map_err(|e| Error::io(path, e))?
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, e))?
-        .decode()
-        .map_err(|e| Error::input(path, format!("not a readable {what} (PNG, WebP or EXR): {e}")))
-}
-
 fn check_size(path: &Path, what: &str, got: (u32, u32), want: (u32, u32)) -> Result<()> {
     if got != want {
         return Err(Error::input(
@@ -380,14 +436,14 @@ fn check_size(path: &Path, what: &str, got: (u32, u32), want: (u32, u32)) -> Res
 }
 
 fn read_mask(path: &Path, w: u32, h: u32) -> Result<Vec<bool>> {
-    let img = read_picture(path, "mask image")?;
+    let img = crate::picture::read(path, "mask image")?;
     check_size(path, "mask", (img.width(), img.height()), (w, h))?;
     // White and opaque is surface.
     Ok(img.to_luma_alpha32f().pixels().map(|p| p.0[0] * p.0[1] >= 0.5).collect())
 }
 
 fn read_albedo(path: &Path, w: u32, h: u32) -> Result<Vec<Vec3>> {
-    let img = read_picture(path, "albedo image")?;
+    let img = crate::picture::read(path, "albedo image")?;
     check_size(path, "albedo", (img.width(), img.height()), (w, h))?;
     let float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
     Ok(img
