@@ -78,6 +78,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let cpu_gb = gb.download(&engine.gpu)?;
             let cpu_times = cpu_stages(&cpu_gb, &params);
             let style_times = stylize_stages(engine, &cpu_gb)?;
+            let input_times = input_stages(&cpu_gb, &mesh)?;
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
@@ -88,7 +89,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
-            for (name, d) in style_times {
+            for (name, d) in style_times.into_iter().chain(input_times) {
                 rows.add(name, d, None);
             }
             for (name, d) in cpu_times {
@@ -156,6 +157,70 @@ fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static 
         ("cpu lines.extract", t_extract),
         ("cpu lines.stroke (tiny-skia)", t_stroke),
     ])
+}
+
+/// The inputs: a 16-bit PNG normal image of the frame (decode, mask and green guesses, and
+/// the G-buffer it makes), and the mesh as OBJ and binary PLY (parse and validate).
+fn input_stages(gb: &crate::GBuffer, mesh: &crate::scene::Mesh) -> Result<Vec<(&'static str, Duration)>> {
+    use crate::scene::normal_image::{NormalImage, NormalImageSpec};
+    let dir = std::env::temp_dir().join(format!("lightwarp-bench-inputs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e))?;
+    let png = dir.join("normals.png");
+    let q = |v: f32| ((v * 0.5 + 0.5).clamp(0.0, 1.0) * 65535.0).round() as u16;
+    let img = image::ImageBuffer::<image::Rgba<u16>, _>::from_fn(gb.width, gb.height, |x, y| {
+        let t = gb.texels[(y * gb.width + x) as usize];
+        image::Rgba([q(t[0]), q(t[1]), q(t[2]), if t[3] > 0.0 { 65535 } else { 0 }])
+    });
+    img.save(&png).map_err(|e| crate::Error::input(&png, e.to_string()))?;
+    let spec = NormalImageSpec {
+        normals: png,
+        mask: None,
+        albedo: None,
+        depth: None,
+        encoding: Default::default(),
+        green: Default::default(),
+    };
+    let t = Instant::now();
+    let image = NormalImage::load(&spec)?;
+    let t_decode = t.elapsed();
+    let t = Instant::now();
+    let _ = image.gbuffer(1);
+    let t_gbuffer = t.elapsed();
+    let (obj, ply) = (dir.join("mesh.obj"), dir.join("mesh.ply"));
+    write_obj_ply(mesh, &obj, &ply)?;
+    let t = Instant::now();
+    crate::scene::Mesh::load(&obj)?;
+    let t_obj = t.elapsed();
+    let t = Instant::now();
+    crate::scene::Mesh::load(&ply)?;
+    let t_ply = t.elapsed();
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(vec![
+        ("cpu scene.normal_image: decode 16-bit PNG", t_decode),
+        ("cpu scene.normal_image: gbuffer", t_gbuffer),
+        ("cpu scene.formats: OBJ (bench mesh)", t_obj),
+        ("cpu scene.formats: binary PLY (bench mesh)", t_ply),
+    ])
+}
+
+fn write_obj_ply(mesh: &crate::scene::Mesh, obj: &std::path::Path, ply: &std::path::Path) -> Result<()> {
+    let mut text = String::new();
+    mesh.positions.iter().for_each(|p| _ = writeln!(text, "v {} {} {}", p.x, p.y, p.z));
+    mesh.faces.iter().for_each(|f| _ = writeln!(text, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1));
+    std::fs::write(obj, text).map_err(|e| crate::Error::io(obj, e))?;
+    let mut bin = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+         property float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        mesh.positions.len(),
+        mesh.faces.len()
+    )
+    .into_bytes();
+    mesh.positions.iter().for_each(|p| bin.extend(p.to_array().iter().flat_map(|v| v.to_le_bytes())));
+    for f in &mesh.faces {
+        bin.push(3);
+        bin.extend(f.iter().flat_map(|i| i.to_le_bytes()));
+    }
+    std::fs::write(ply, bin).map_err(|e| crate::Error::io(ply, e))
 }
 
 /// Wall and timestamp times of the shading pass and of Eq. 3 (each submitted alone).
