@@ -1,37 +1,27 @@
-//! Per-step times of the CPU quantization twin at 800x600, to find where its time goes:
-//! `cargo run --release --example quantize_breakdown`. (Measured: Lab conversion ~20-25 ms and
-//! soft quantization ~18 ms serial, one bilateral direction ~20-25 ms in parallel.)
-use lightwarp::stylize::quantize::*;
+//! Wall times of the CPU quantization (the twin) at 800x600, full and light, beside the GPU
+//! pass on the default adapter: `cargo run --release --example quantize_breakdown`.
+use lightwarp::stylize::quantize::{cpu_image, QuantizeParams};
 use std::time::Instant;
+
 fn main() {
     let (w, h) = (800u32, 600u32);
-    let img: Vec<[f32; 4]> = (0..w * h)
-        .map(|i| {
-            let v = (i % 97) as f32 / 97.0;
-            [v, v * 0.5, 0.3, 1.0]
-        })
-        .collect();
-    for _ in 0..2 {
-        let t = Instant::now();
-        let lab: Vec<[f32; 3]> = img.iter().map(|c| rgb_to_lab([c[0], c[1], c[2]])).collect();
-        println!("to_lab serial {:?}", t.elapsed());
-        let t = Instant::now();
-        let back: Vec<[f32; 3]> = lab.iter().map(|c| lab_to_rgb(*c)).collect();
-        println!("to_rgb serial {:?} {}", t.elapsed(), back.len());
-        let t = Instant::now();
-        let q: f32 = lab.iter().map(|c| soft_quantize(c[0], 8, 5.0)).sum();
-        println!("soft_quantize serial {:?} {q}", t.elapsed());
-        let b = Bilateral { iterations: 3, edge_iterations: 1, sigma_d: 3.0, sigma_r: 4.25 };
-        let lab4: Vec<[f32; 4]> = lab.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
-        let t = Instant::now();
-        let _ = bilateral_pass(&lab4, w, h, &b, 0);
-        println!("bilateral x {:?}", t.elapsed());
-        let t = Instant::now();
-        let _ = bilateral_pass(&lab4, w, h, &b, 1);
-        println!("bilateral y {:?}", t.elapsed());
-        let light = QuantizeParams { bilateral: None, ..Default::default() };
-        let t = Instant::now();
-        let _ = cpu(&img, w, h, &light);
-        println!("cpu light {:?}", t.elapsed());
+    let picture = image::RgbaImage::from_fn(w, h, |x, y| {
+        let (x, y) = (x as f32 / w as f32, y as f32 / h as f32);
+        let q = |v: f32| (v * 255.0) as u8;
+        image::Rgba([q(x), q((x * 7.0 + y * 5.0).sin() * 0.5 + 0.5), q(y), 255])
+    });
+    let full = QuantizeParams::default();
+    let light = QuantizeParams { bilateral: None, ..full };
+    for (name, p) in [("full", &full), ("light", &light)] {
+        let mut times: Vec<f64> = (0..8)
+            .map(|_| {
+                let t = Instant::now();
+                let _ = cpu_image(&picture, p);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .skip(1)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        println!("cpu {w}x{h} {name}: median {:.1} ms (min {:.1})", times[times.len() / 2], times[0]);
     }
 }

@@ -126,21 +126,24 @@ type Timed = (Duration, Option<Duration>);
 /// Quantization (GPU, upload and readback included) and lines (CPU) on one frame.
 fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static str, Duration)>> {
     // A stand-in picture with structure: the normals as colours.
-    let picture: Vec<[f32; 4]> =
-        gb.texels.iter().map(|t| [t[0] * 0.5 + 0.5, t[1] * 0.5 + 0.5, t[2], 1.0]).collect();
+    let picture = image::RgbaImage::from_fn(gb.width, gb.height, |x, y| {
+        let t = gb.texels[(y * gb.width + x) as usize];
+        let q = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        image::Rgba([q(t[0] * 0.5 + 0.5), q(t[1] * 0.5 + 0.5), q(t[2]), 255])
+    });
     let full = QuantizeParams::default();
     let light = QuantizeParams { bilateral: None, ..full };
     let t = Instant::now();
-    engine.quantize.run(&engine.gpu, &picture, gb.width, gb.height, &full)?;
+    engine.quantize.run(&engine.gpu, &picture, &full)?;
     let t_full = t.elapsed();
     let t = Instant::now();
-    engine.quantize.run(&engine.gpu, &picture, gb.width, gb.height, &light)?;
+    engine.quantize.run(&engine.gpu, &picture, &light)?;
     let t_light = t.elapsed();
     let t = Instant::now();
-    crate::stylize::quantize::cpu(&picture, gb.width, gb.height, &full);
+    crate::stylize::quantize::cpu_image(&picture, &full);
     let t_cpu_full = t.elapsed();
     let t = Instant::now();
-    crate::stylize::quantize::cpu(&picture, gb.width, gb.height, &light);
+    crate::stylize::quantize::cpu_image(&picture, &light);
     let t_cpu_light = t.elapsed();
     let t = Instant::now();
     let found = lines::extract(gb, &LineParams::default());

@@ -28,11 +28,12 @@ pub fn default_model() -> Result<Mesh> {
     Mesh::parse_obj(DEFAULT_MODEL.as_bytes(), Path::new("<built-in bunny>"))
 }
 
-/// Where the analysis runs.
+/// Where the analysis (and quantization) runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AnalysisDevice {
     /// The CPU twin when the adapter is itself a CPU (lavapipe, llvmpipe), where it is
-    /// about 4x faster (BENCHMARKS.md); the GPU passes otherwise.
+    /// faster (analysis about 4x, quantization about 2x: BENCHMARKS.md); the GPU passes
+    /// otherwise.
     #[default]
     Auto,
     /// The GPU passes.
@@ -83,7 +84,7 @@ pub struct ViewSpec {
     pub size: (u32, u32),
     /// Descriptor parameters.
     pub analysis: AnalysisParams,
-    /// Where the analysis runs.
+    /// Where the analysis and quantization run.
     pub device: AnalysisDevice,
     /// Samples per pixel along each axis for the picture (anti-aliasing), 1 to 4.
     pub supersample: u32,
@@ -506,7 +507,7 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
         let values = radiance(alpha, gamma)?;
         let picture = view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k);
         match &job.quantize {
-            Some(q) => quantize_image(engine, &picture, q),
+            Some(q) => quantize_image(engine, &picture, q, v.device),
             None => Ok(picture),
         }
     };
@@ -521,22 +522,19 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     Ok(warnings)
 }
 
-/// Winnemöller quantization of an sRGB picture on the GPU.
-pub fn quantize_image(engine: &Engine, picture: &RgbaImage, q: &QuantizeParams) -> Result<RgbaImage> {
-    let (w, h) = picture.dimensions();
-    let linear: Vec<[f32; 4]> = picture
-        .pixels()
-        .map(|p| {
-            let [r, g, b, a] = p.0;
-            [curvature::from_srgb8(r), curvature::from_srgb8(g), curvature::from_srgb8(b), a as f32 / 255.0]
-        })
-        .collect();
-    let out = engine.quantize.run(&engine.gpu, &linear, w, h, q)?;
-    Ok(RgbaImage::from_fn(w, h, |x, y| {
-        let c = out[(y * w + x) as usize];
-        let s = |v: f32| curvature::to_srgb8(v);
-        image::Rgba([s(c[0]), s(c[1]), s(c[2]), (c[3] * 255.0).round() as u8])
-    }))
+/// Winnemöller quantization of an sRGB picture, where `device` says (on a software
+/// adapter `Auto` takes the CPU twin, about 2x faster there: BENCHMARKS.md).
+pub fn quantize_image(
+    engine: &Engine,
+    picture: &RgbaImage,
+    q: &QuantizeParams,
+    device: AnalysisDevice,
+) -> Result<RgbaImage> {
+    q.check()?;
+    match device.resolve(engine) {
+        AnalysisDevice::Cpu => Ok(crate::stylize::quantize::cpu_image(picture, q)),
+        _ => engine.quantize.run(&engine.gpu, picture, q),
+    }
 }
 
 /// The `quantize` verb: any picture in, its cartoon version out.
@@ -545,7 +543,7 @@ pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeP
     q.check()?;
     let img = crate::picture::read(input, "picture")?.to_rgba8();
     engine.check_size(img.width(), img.height())?;
-    let out = quantize_image(engine, &img, q)?;
+    let out = quantize_image(engine, &img, q, AnalysisDevice::Auto)?;
     export::write_files(&[(output, export::encode_png(output, &out)?)])
 }
 

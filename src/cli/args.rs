@@ -184,7 +184,7 @@ pub struct ViewArgs {
     /// Radius of the focus, as a fraction of the image height.
     #[arg(long, default_value_t = 0.25)]
     pub focus_radius: f32,
-    /// Where the analysis runs: auto (the CPU twin on software adapters), gpu or cpu.
+    /// Where the analysis and quantization run: auto (the CPU twin on software adapters), gpu or cpu.
     #[arg(long, default_value = "auto")]
     pub analysis: String,
     /// Anti-aliasing: samples per pixel along each axis (1 to 4).

@@ -110,8 +110,29 @@ impl QuantizeParams {
             tau: d.tau,
             phi_e: d.phi_e,
             dog: self.dog.is_some() as u32,
-            pad: [0; 2],
+            dog_radius: self.dog.as_ref().map_or(0, dog_radius),
+            pad: 0,
+            taps: self.taps(),
         }
+    }
+
+    /// The shader's tap table (see `taps` in quantize.wgsl).
+    fn taps(&self) -> [[f32; 4]; 2 * MAX_RADIUS + 1] {
+        let mut taps = [[0.0; 4]; 2 * MAX_RADIUS + 1];
+        let k_of = |i: usize| i as i32 - MAX_RADIUS as i32;
+        if let Some(d) = &self.dog {
+            let r = dog_radius(d);
+            let w = dog_weights(d);
+            for (i, t) in taps.iter_mut().enumerate().filter(|(i, _)| k_of(*i).abs() <= r) {
+                [t[0], t[1]] = w[(k_of(i) + r) as usize];
+            }
+        }
+        if let Some(b) = &self.bilateral {
+            for (i, t) in taps.iter_mut().enumerate() {
+                t[2] = (-((k_of(i) * k_of(i)) as f32) / (2.0 * b.sigma_d * b.sigma_d)).exp();
+            }
+        }
+        taps
     }
 }
 
@@ -131,8 +152,13 @@ struct Uniforms {
     tau: f32,
     phi_e: f32,
     dog: u32,
-    pad: [u32; 2],
+    dog_radius: i32,
+    pad: u32,
+    taps: [[f32; 4]; 2 * MAX_RADIUS + 1],
 }
+
+/// The largest filter radius, bilateral or DoG (σd ≤ 20, σe ≤ 10; see `check`).
+const MAX_RADIUS: usize = 40;
 
 fn bilateral_radius(b: &Bilateral) -> i32 {
     (2.0 * b.sigma_d).ceil() as i32
@@ -186,12 +212,6 @@ fn lab_f(t: f32) -> f32 {
     TABLE.get_or_init(|| Table::new(0.0, 1.6, 16384, lab_f_exact)).get(t)
 }
 
-/// tanh, tabled over [−8, 8] (beyond, exact).
-fn tanh(x: f32) -> f32 {
-    static TABLE: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| Table::new(-8.0, 8.0, 16384, f32::tanh)).get(x)
-}
-
 fn lab_finv(t: f32) -> f32 {
     if t > D {
         t * t * t
@@ -225,187 +245,397 @@ pub fn lab_to_rgb(l: [f32; 3]) -> [f32; 3] {
 /// Soft quantization of one L value (Winnemöller's Eq. for Q).
 pub fn soft_quantize(l: f32, levels: u32, phi: f32) -> f32 {
     let dq = 100.0 / levels as f32;
-    let qn = (l / dq + 0.5).floor() * dq;
-    qn + 0.5 * dq * tanh(phi * (l - qn))
+    let qn = floor_fast(l / dq + 0.5) * dq;
+    qn + 0.5 * dq * tanh_fast(phi * (l - qn))
 }
 
-struct Img<'a> {
-    w: i32,
-    h: i32,
-    px: &'a [[f32; 4]],
-}
+// The CPU twin works on planes (L, a, b as separate rows of f32) and computes every filter
+// row by row with the tap loop outside the pixel loop, so the pixel loop is straight-line
+// arithmetic the compiler vectorizes; exp and tanh are polynomial for the same reason (a
+// table lookup or a libm call in that loop stops vectorization). Rows run in parallel.
 
-impl Img<'_> {
-    fn at(&self, x: i32, y: i32) -> [f32; 4] {
-        self.px[(y.clamp(0, self.h - 1) * self.w + x.clamp(0, self.w - 1)) as usize]
+/// ⌊x⌋ for |x| < 2²²: rounding by the 1.5·2²³ trick, then a step down where it rounded up.
+/// No float-to-int conversion, which (saturating in Rust) would keep the loop scalar.
+#[inline(always)]
+fn floor_fast(x: f32) -> f32 {
+    let r = (x + 12_582_912.0) - 12_582_912.0;
+    if r > x {
+        r - 1.0
+    } else {
+        r
     }
 }
 
-/// exp(−x) for x in [0, RANGE_MAX) by linear interpolation in a table (the bilateral's range
-/// weight is most of its cost); beyond it the weight is taken as 0 (e^−18 ≈ 1.5e−8).
-struct ExpTable(Vec<f32>);
+/// eˣ (0 below −87): 2^(x log₂e) as 2^⌊·⌋, built in the exponent bits, times a degree-7
+/// polynomial for the fraction (relative error ~1e-6).
+#[inline(always)]
+fn exp_fast(x: f32) -> f32 {
+    let t = (x * std::f32::consts::LOG2_E).clamp(-126.0, 127.0);
+    let i = floor_fast(t);
+    let f = t - i;
+    let p = 1.0
+        + f * (std::f32::consts::LN_2
+            + f * (0.240_226_5
+                + f * (0.055_504_11
+                    + f * (0.009_618_129
+                        + f * (0.001_333_356 + f * (0.000_154_035_3 + f * 0.000_015_252_7))))));
+    // i + 127 + 2²³ holds the biased exponent in its low mantissa bits.
+    p * f32::from_bits(((i + 127.0 + 8_388_608.0).to_bits() - 0x4B00_0000) << 23)
+}
 
-const RANGE_MAX: f32 = 18.0;
-const RANGE_STEPS: usize = 8192;
+#[inline(always)]
+fn tanh_fast(x: f32) -> f32 {
+    let e = exp_fast(-2.0 * x.abs());
+    ((1.0 - e) / (1.0 + e)).copysign(x)
+}
 
-impl ExpTable {
-    fn new() -> ExpTable {
-        ExpTable((0..=RANGE_STEPS).map(|i| (-(i as f32) * RANGE_MAX / RANGE_STEPS as f32).exp()).collect())
+/// ∛x for x ≥ 0: an exponent-bits first guess and three Newton steps (relative error
+/// ~1e-7), vectorizable unlike libm's cbrtf.
+#[inline(always)]
+fn cbrt_fast(x: f32) -> f32 {
+    let x = x.max(1e-30);
+    let mut y = f32::from_bits(x.to_bits() / 3 + 709_921_077);
+    for _ in 0..3 {
+        y -= (y * y * y - x) / (3.0 * y * y);
     }
+    y
+}
 
-    fn exp_neg(&self, x: f32) -> f32 {
-        let t = x * (RANGE_STEPS as f32 / RANGE_MAX);
-        if t >= RANGE_STEPS as f32 {
-            return 0.0;
-        }
-        let i = t as usize;
-        let f = t - i as f32;
-        self.0[i] * (1.0 - f) + self.0[i + 1] * f
+#[inline(always)]
+fn lab_f_fast(t: f32) -> f32 {
+    if t > D * D * D {
+        cbrt_fast(t)
+    } else {
+        t / (3.0 * D * D) + 4.0 / 29.0
     }
 }
 
-/// A 1D filter of radius `r` along `axis` (0: x, 1: y), rows in parallel, edges clamped.
-/// `tap(centre, sample, k)` gives one tap's weights per output channel.
-#[allow(clippy::too_many_arguments)] // the three closures are the filter; grouping them hides it
-fn separable<const N: usize>(
-    px: &[[f32; 4]],
-    w: u32,
-    h: u32,
-    axis: u32,
-    r: i32,
-    value: impl Fn(&[f32; 4]) -> [f32; N] + Sync,
-    tap: impl Fn(&[f32; 4], &[f32; 4], i32) -> [f32; N] + Sync,
-    finish: impl Fn(&[f32; 4], [f32; N], [f32; N]) -> [f32; 4] + Sync,
-) -> Vec<[f32; 4]> {
-    let (w, h) = (w as usize, h as usize);
-    let mut out = vec![[0.0f32; 4]; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            let c = &px[y * w + x];
-            let (mut sum, mut weight) = ([0.0f32; N], [0.0f32; N]);
-            for k in -r..=r {
-                let s = if axis == 0 {
-                    &px[y * w + (x as i32 + k).clamp(0, w as i32 - 1) as usize]
-                } else {
-                    &px[(y as i32 + k).clamp(0, h as i32 - 1) as usize * w + x]
-                };
-                let (v, wt) = (value(s), tap(c, s, k));
-                for j in 0..N {
-                    sum[j] += wt[j] * v[j];
-                    weight[j] += wt[j];
+/// [`rgb_to_lab`] with [`cbrt_fast`], for the twin's pixel loops.
+#[inline(always)]
+fn rgb_to_lab_fast(c: [f32; 3]) -> [f32; 3] {
+    let x = (0.4124564 * c[0] + 0.3575761 * c[1] + 0.1804375 * c[2]) / 0.95047;
+    let y = 0.2126729 * c[0] + 0.7151522 * c[1] + 0.0721750 * c[2];
+    let z = (0.0193339 * c[0] + 0.119_192 * c[1] + 0.9503041 * c[2]) / 1.08883;
+    let fy = lab_f_fast(y);
+    [116.0 * fy - 16.0, 500.0 * (lab_f_fast(x) - fy), 200.0 * (fy - lab_f_fast(z))]
+}
+
+/// A picture as CIELab planes, row-major.
+#[derive(Clone)]
+struct Planes {
+    w: usize,
+    h: usize,
+    l: Vec<f32>,
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl Planes {
+    /// Lab planes of a picture whose pixel `i` is linear RGB `rgb(i)`.
+    fn from_fn(w: usize, h: usize, rgb: impl Fn(usize) -> [f32; 3] + Sync) -> Planes {
+        let mut p = Planes { w, h, l: vec![0.0; w * h], a: vec![0.0; w * h], b: vec![0.0; w * h] };
+        p.l.par_chunks_mut(w).zip(p.a.par_chunks_mut(w)).zip(p.b.par_chunks_mut(w)).enumerate().for_each(
+            |(y, ((l, a), b))| {
+                // Gather the row first (a closure call per pixel), then convert it in one
+                // loop without calls.
+                let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
+                for x in 0..w {
+                    [r[x], g[x], bl[x]] = rgb(y * w + x);
                 }
-            }
-            *o = finish(c, sum, weight);
-        }
-    });
-    out
+                for x in 0..w {
+                    let c = rgb_to_lab_fast([r[x], g[x], bl[x]]);
+                    (l[x], a[x], b[x]) = (c[0], c[1], c[2]);
+                }
+            },
+        );
+        p
+    }
+
+    fn row(&self, y: usize) -> [&[f32]; 3] {
+        let r = y * self.w..(y + 1) * self.w;
+        [&self.l[r.clone()], &self.a[r.clone()], &self.b[r]]
+    }
+
+    /// Row `y + k` clamped into the picture.
+    fn row_clamped(&self, y: usize, k: i32) -> [&[f32]; 3] {
+        self.row((y as i32 + k).clamp(0, self.h as i32 - 1) as usize)
+    }
 }
 
-/// One direction of the bilateral filter (CPU twin of `bilateral`).
-pub fn bilateral_pass(px: &[[f32; 4]], w: u32, h: u32, b: &Bilateral, axis: u32) -> Vec<[f32; 4]> {
+/// `row` with `r` clamped copies of its end values on each side.
+fn padded(row: &[f32], r: usize) -> Vec<f32> {
+    let (first, last) = (row[0], row[row.len() - 1]);
+    std::iter::repeat_n(first, r).chain(row.iter().copied()).chain(std::iter::repeat_n(last, r)).collect()
+}
+
+/// One output row of a bilateral direction: `tap(j)` gives the three planes' samples at
+/// offset j − r for every pixel of the row.
+fn bilateral_row<'a>(
+    centre: [&[f32]; 3],
+    tap: impl Fn(usize) -> [&'a [f32]; 3],
+    spatial: &[f32],
+    inv_range: f32,
+    out: [&mut [f32]; 3],
+) {
+    let w = centre[0].len();
+    let [ol, oa, ob] = out;
+    // Blocks of pixels keep the four running sums in the first-level cache across taps.
+    const BLOCK: usize = 64;
+    for x0 in (0..w).step_by(BLOCK) {
+        let n = BLOCK.min(w - x0);
+        let [cl, ca, cb] = centre.map(|c| &c[x0..x0 + n]);
+        let (mut sl, mut sa, mut sb, mut sw) =
+            ([0.0f32; BLOCK], [0.0f32; BLOCK], [0.0f32; BLOCK], [0.0f32; BLOCK]);
+        for (j, &ws) in spatial.iter().enumerate() {
+            let [tl, ta, tb] = tap(j).map(|t| &t[x0..x0 + n]);
+            for x in 0..n {
+                let (dl, da, db) = (tl[x] - cl[x], ta[x] - ca[x], tb[x] - cb[x]);
+                let wt = ws * exp_fast(-(dl * dl + da * da + db * db) * inv_range);
+                sl[x] += wt * tl[x];
+                sa[x] += wt * ta[x];
+                sb[x] += wt * tb[x];
+                sw[x] += wt;
+            }
+        }
+        for x in 0..n {
+            let inv = 1.0 / sw[x];
+            (ol[x0 + x], oa[x0 + x], ob[x0 + x]) = (sl[x] * inv, sa[x] * inv, sb[x] * inv);
+        }
+    }
+}
+
+/// One direction (0: x, 1: y) of the bilateral filter (CPU twin of `bilateral`).
+fn bilateral_planes(src: &Planes, b: &Bilateral, axis: u32) -> Planes {
     let r = bilateral_radius(b);
     let spatial: Vec<f32> =
         (-r..=r).map(|k| (-((k * k) as f32) / (2.0 * b.sigma_d * b.sigma_d)).exp()).collect();
-    let table = ExpTable::new();
     let inv_range = 1.0 / (2.0 * b.sigma_r * b.sigma_r);
-    separable::<3>(
-        px,
-        w,
-        h,
-        axis,
-        r,
-        |s| [s[0], s[1], s[2]],
-        |c, s, k| {
-            let d2 =
-                (s[0] - c[0]) * (s[0] - c[0]) + (s[1] - c[1]) * (s[1] - c[1]) + (s[2] - c[2]) * (s[2] - c[2]);
-            [spatial[(k + r) as usize] * table.exp_neg(d2 * inv_range); 3]
+    let mut out =
+        Planes { l: vec![0.0; src.l.len()], a: vec![0.0; src.a.len()], b: vec![0.0; src.b.len()], ..*src };
+    let w = src.w;
+    out.l.par_chunks_mut(w).zip(out.a.par_chunks_mut(w)).zip(out.b.par_chunks_mut(w)).enumerate().for_each(
+        |(y, ((ol, oa), ob))| {
+            let centre = src.row(y);
+            if axis == 0 {
+                let pad = centre.map(|c| padded(c, r as usize));
+                bilateral_row(
+                    centre,
+                    |j| [&pad[0][j..], &pad[1][j..], &pad[2][j..]],
+                    &spatial,
+                    inv_range,
+                    [ol, oa, ob],
+                );
+            } else {
+                bilateral_row(
+                    centre,
+                    |j| src.row_clamped(y, j as i32 - r),
+                    &spatial,
+                    inv_range,
+                    [ol, oa, ob],
+                );
+            }
         },
-        |c, sum, wt| [sum[0] / wt[0], sum[1] / wt[1], sum[2] / wt[2], c[3]],
-    )
+    );
+    out
 }
 
-/// The whole stylization on the CPU (rows in parallel): linear RGBA in, linear RGBA out.
-pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4]> {
-    let mut lab: Vec<[f32; 4]> = rgba
-        .iter()
-        .map(|c| {
-            let l = rgb_to_lab([c[0], c[1], c[2]]);
-            [l[0], l[1], l[2], c[3]]
-        })
-        .collect();
-    let mut edges_from = lab.clone();
-    if let Some(b) = &p.bilateral {
-        for it in 0..b.iterations {
-            if it == b.edge_iterations {
-                edges_from = lab.clone();
+/// The DoG's two blurs of L along x, as (S(σe), S(√1.6 σe)) planes.
+fn dog_blur_x(l: &[f32], w: usize, d: &Dog) -> (Vec<f32>, Vec<f32>) {
+    let r = dog_radius(d) as usize;
+    let weights = dog_weights(d);
+    let (mut se, mut sr) = (vec![0.0f32; l.len()], vec![0.0f32; l.len()]);
+    se.par_chunks_mut(w).zip(sr.par_chunks_mut(w)).zip(l.par_chunks(w)).for_each(|((oe, or), row)| {
+        let pad = padded(row, r);
+        for (j, wt) in weights.iter().enumerate() {
+            let t = &pad[j..j + w];
+            for x in 0..w {
+                oe[x] += wt[0] * t[x];
+                or[x] += wt[1] * t[x];
             }
-            lab = bilateral_pass(&lab, w, h, b, 0);
-            lab = bilateral_pass(&lab, w, h, b, 1);
         }
-        if b.edge_iterations == b.iterations {
-            edges_from = lab.clone();
+    });
+    (se, sr)
+}
+
+/// Soft quantization, DoG edges (their y blur fused in) and Lab → linear RGB for every row;
+/// `emit(row_out, x, rgb)` stores a pixel.
+fn combine_rows<T: Send>(
+    lab: &Planes,
+    dog: Option<(&[f32], &[f32], &Dog)>,
+    p: &QuantizeParams,
+    out: &mut [T],
+    per_pixel: usize,
+    emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
+) {
+    let (w, h) = (lab.w, lab.h);
+    let dq = 100.0 / p.levels as f32;
+    let weights = p.dog.as_ref().map(dog_weights).unwrap_or_default();
+    out.par_chunks_mut(w * per_pixel).enumerate().for_each(|(y, row_out)| {
+        let [l, a, b] = lab.row(y);
+        let (up, down) = (lab.row_clamped(y, -1)[0], lab.row_clamped(y, 1)[0]);
+        // The DoG's blur along y for this row.
+        let mut dog_l = vec![1.0f32; w];
+        if let Some((se, sr, d)) = dog {
+            let r = weights.len() as i32 / 2;
+            let (mut ye, mut yr) = (vec![0.0f32; w], vec![0.0f32; w]);
+            for (j, wt) in weights.iter().enumerate() {
+                let src = (y as i32 + j as i32 - r).clamp(0, h as i32 - 1) as usize * w;
+                let (te, tr) = (&se[src..src + w], &sr[src..src + w]);
+                for x in 0..w {
+                    ye[x] += wt[0] * te[x];
+                    yr[x] += wt[1] * tr[x];
+                }
+            }
+            for x in 0..w {
+                let diff = ye[x] - d.tau * yr[x];
+                dog_l[x] = if diff > 0.0 { 1.0 } else { 1.0 + tanh_fast(d.phi_e * diff) };
+            }
         }
-    }
-    let blurred = p.dog.map(|d| dog_blurs(&edges_from, w, h, &d));
-    let img = Img { w: w as i32, h: h as i32, px: &lab };
-    (0..(w * h) as i32)
-        .into_par_iter()
-        .map(|i| {
-            let (x, y) = (i % img.w, i / img.w);
-            let c = img.at(x, y);
-            let gx = img.at(x + 1, y)[0] - img.at(x - 1, y)[0];
-            let gy = img.at(x, y + 1)[0] - img.at(x, y - 1)[0];
+        // Arithmetic for the whole row first (vectorizable), then the stores.
+        let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
+        let lp = padded(l, 1);
+        for x in 0..w {
+            let gx = lp[x + 2] - lp[x];
+            let gy = down[x] - up[x];
             let grad = 0.5 * (gx * gx + gy * gy).sqrt();
             let t = (grad / p.grad_scale).clamp(0.0, 1.0);
             let phi = p.sharpness.0 + (p.sharpness.1 - p.sharpness.0) * t;
-            let mut l = soft_quantize(c[0], p.levels, phi);
-            if let (Some(s), Some(d)) = (&blurred, &p.dog) {
-                let s = s[i as usize];
-                let diff = s[0] - d.tau * s[1];
-                if diff <= 0.0 {
-                    l *= 1.0 + tanh(d.phi_e * diff);
-                }
-            }
-            let rgb = lab_to_rgb([l, c[1], c[2]]);
-            [rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0), c[3]]
-        })
-        .collect()
+            let qn = floor_fast(l[x] / dq + 0.5) * dq;
+            let lq = (qn + 0.5 * dq * tanh_fast(phi * (l[x] - qn))) * dog_l[x];
+            let rgb = lab_to_rgb([lq, a[x], b[x]]);
+            (r[x], g[x], bl[x]) = (rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0));
+        }
+        for x in 0..w {
+            emit(row_out, x, [r[x], g[x], bl[x]]);
+        }
+    });
 }
 
-/// S(σe) and S(√1.6 σe) of L (CPU twin of the two `blur` passes).
-fn dog_blurs(lab: &[[f32; 4]], w: u32, h: u32, d: &Dog) -> Vec<[f32; 2]> {
+/// The stylization on Lab planes, ending in `combine_rows`.
+fn stylize_planes<T: Send>(
+    mut lab: Planes,
+    p: &QuantizeParams,
+    out: &mut [T],
+    per_pixel: usize,
+    emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
+) {
+    let mut edges = None;
+    if let Some(b) = &p.bilateral {
+        for it in 0..b.iterations {
+            if it == b.edge_iterations {
+                edges = p.dog.map(|d| dog_blur_x(&lab.l, lab.w, &d));
+            }
+            lab = bilateral_planes(&bilateral_planes(&lab, b, 0), b, 1);
+        }
+    }
+    if edges.is_none() {
+        edges = p.dog.map(|d| dog_blur_x(&lab.l, lab.w, &d));
+    }
+    let dog = match (&edges, &p.dog) {
+        (Some((se, sr)), Some(d)) => Some((se.as_slice(), sr.as_slice(), d)),
+        _ => None,
+    };
+    combine_rows(&lab, dog, p, out, per_pixel, emit);
+}
+
+/// The whole stylization on the CPU: linear RGBA in, linear RGBA out (alpha passes through).
+pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4]> {
+    let (w, h) = (w as usize, h as usize);
+    let lab = Planes::from_fn(w, h, |i| [rgba[i][0], rgba[i][1], rgba[i][2]]);
+    let mut out: Vec<[f32; 4]> = rgba.to_vec();
+    stylize_planes(lab, p, &mut out, 1, |row, x, c| [row[x][0], row[x][1], row[x][2]] = c);
+    out
+}
+
+/// The CPU twin on an sRGB8 picture, as the GPU pass takes and gives it.
+pub fn cpu_image(picture: &image::RgbaImage, p: &QuantizeParams) -> image::RgbaImage {
+    let (w, h) = (picture.width() as usize, picture.height() as usize);
+    let decode: Vec<f32> = (0..=255u8).map(crate::view::curvature::from_srgb8).collect();
+    let raw = picture.as_raw();
+    let lab = Planes::from_fn(w, h, |i| {
+        [decode[raw[4 * i] as usize], decode[raw[4 * i + 1] as usize], decode[raw[4 * i + 2] as usize]]
+    });
+    let encode = srgb8_table();
+    let mut out = raw.clone();
+    stylize_planes(lab, p, &mut out, 4, |row, x, c| {
+        let q = |v: f32| encode[(v.min(1.0) * SRGB_STEPS as f32 + 0.5) as usize];
+        [row[4 * x], row[4 * x + 1], row[4 * x + 2]] = [q(c[0]), q(c[1]), q(c[2])];
+    });
+    image::RgbaImage::from_raw(w as u32, h as u32, out).expect("same size as the input")
+}
+
+const SRGB_STEPS: usize = 65535;
+
+/// Linear [0, 1] → sRGB8 in 65,536 steps (a twentieth of an 8-bit level near black).
+fn srgb8_table() -> &'static [u8] {
+    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..=SRGB_STEPS).map(|i| crate::view::curvature::to_srgb8(i as f32 / SRGB_STEPS as f32)).collect()
+    })
+}
+
+/// The DoG's two Gaussian weights per offset −r..=r, each set normalised to sum 1.
+fn dog_weights(d: &Dog) -> Vec<[f32; 2]> {
     let r = dog_radius(d);
     let (se, sr) = (d.sigma_e, 1.6f32.sqrt() * d.sigma_e);
-    let weights: Vec<[f32; 2]> = (-r..=r)
+    let raw: Vec<[f32; 2]> = (-r..=r)
         .map(|k| {
             let k2 = (k * k) as f32;
             [(-k2 / (2.0 * se * se)).exp(), (-k2 / (2.0 * sr * sr)).exp()]
         })
         .collect();
-    let pass = |src: &[[f32; 4]], axis: u32| {
-        separable::<2>(
-            src,
-            w,
-            h,
-            axis,
-            r,
-            |s| if axis == 0 { [s[0], s[0]] } else { [s[0], s[1]] },
-            |_, _, k| weights[(k + r) as usize],
-            |_, sum, wt| [sum[0] / wt[0], sum[1] / wt[1], 0.0, 0.0],
-        )
-    };
-    pass(&pass(lab, 0), 1).into_iter().map(|v| [v[0], v[1]]).collect()
+    let sum = raw.iter().fold([0.0f32; 2], |a, w| [a[0] + w[0], a[1] + w[1]]);
+    raw.iter().map(|w| [w[0] / sum[0], w[1] / sum[1]]).collect()
 }
 
 // ---------------------------------------------------------------- GPU
 
-/// The compiled quantization pipelines.
+/// The compiled quantization pipelines, and the buffers of the last picture size (a batch
+/// or a turntable quantizes many frames of one size; allocating and zeroing ~20 MB a frame
+/// cost more than the passes on software adapters).
 pub struct QuantizePass {
     to_lab: wgpu::ComputePipeline,
     bilateral: wgpu::ComputePipeline,
     blur: wgpu::ComputePipeline,
     combine: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    lut: wgpu::Buffer,
+    buffers: std::sync::Mutex<Option<Buffers>>,
+}
+
+/// Working buffers for one picture size: the sRGB8 input and output, two Lab planes each
+/// (L; a b) to ping-pong the bilateral passes, and the DoG's x-blurred pair.
+struct Buffers {
+    size: (u32, u32),
+    input: wgpu::Buffer,
+    l: [wgpu::Buffer; 2],
+    ab: [wgpu::Buffer; 2],
+    pair: wgpu::Buffer,
+    output: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn new(gpu: &Gpu, w: u32, h: u32) -> Buffers {
+        let n = w as u64 * h as u64;
+        let buf = |label: &str, bytes: u64| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: n * bytes,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Buffers {
+            size: (w, h),
+            input: buf("lightwarp.stylize.quantize.input", 4),
+            l: [buf("lightwarp.stylize.quantize.l0", 4), buf("lightwarp.stylize.quantize.l1", 4)],
+            ab: [buf("lightwarp.stylize.quantize.ab0", 8), buf("lightwarp.stylize.quantize.ab1", 8)],
+            pair: buf("lightwarp.stylize.quantize.pair", 8),
+            output: buf("lightwarp.stylize.quantize.output", 4),
+        }
+    }
 }
 
 impl QuantizePass {
@@ -414,7 +644,17 @@ impl QuantizePass {
         let layout = compute::layout(
             gpu,
             "lightwarp.stylize.quantize",
-            &[uniform(0, false), storage(1, true), storage(2, false), storage(3, true)],
+            &[
+                uniform(0, false),
+                storage(1, true),
+                storage(2, true),
+                storage(3, true),
+                storage(4, false),
+                storage(5, false),
+                storage(6, false),
+                storage(7, false),
+                storage(8, true),
+            ],
         );
         let source = include_str!("../../shaders/quantize.wgsl");
         let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -430,97 +670,123 @@ impl QuantizePass {
                 &[&layout],
             )
         };
+        let table: Vec<f32> = (0..=255u8).map(crate::view::curvature::from_srgb8).collect();
+        let lut = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.stylize.quantize.srgb_lut"),
+            contents: bytemuck::cast_slice(&table),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         QuantizePass {
             to_lab: make("to_lab"),
             bilateral: make("bilateral"),
             blur: make("blur"),
             combine: make("combine"),
             layout,
+            lut,
+            buffers: std::sync::Mutex::new(None),
         }
     }
 
-    /// Stylizes linear RGBA pixels (`w` x `h`) on the GPU.
-    pub fn run(
+    /// Stylizes an sRGB8 picture on the GPU (alpha passes through).
+    pub fn run(&self, gpu: &Gpu, picture: &image::RgbaImage, p: &QuantizeParams) -> Result<image::RgbaImage> {
+        self.run_timed(gpu, picture, p, None).map(|(img, _)| img)
+    }
+
+    /// [`Self::run`], writing timestamps of each pass into `timer` (which needs room for
+    /// 2 + 2 × 16 + 1 passes); returns the passes' names in order.
+    pub fn run_timed(
         &self,
         gpu: &Gpu,
-        rgba: &[[f32; 4]],
-        w: u32,
-        h: u32,
+        picture: &image::RgbaImage,
         p: &QuantizeParams,
-    ) -> Result<Vec<[f32; 4]>> {
+        timer: Option<&crate::gpu::timer::Timer>,
+    ) -> Result<(image::RgbaImage, Vec<&'static str>)> {
         p.check()?;
-        let device = &gpu.device;
-        let size = w as u64 * h as u64 * 16;
-        let buf = |label: &str| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_SRC
-                    | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
-        let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.stylize.quantize.input"),
-            contents: bytemuck::cast_slice(rgba),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let (a, b, edges, dog1, dog2) = (buf("qa"), buf("qb"), buf("qedges"), buf("qdog1"), buf("qdog2"));
-        let mut enc = device.create_command_encoder(&Default::default());
+        let (w, h) = picture.dimensions();
+        let mut cache = self.buffers.lock().unwrap_or_else(|e| e.into_inner());
+        if cache.as_ref().is_none_or(|b| b.size != (w, h)) {
+            *cache = Some(Buffers::new(gpu, w, h));
+        }
+        let bufs = cache.as_ref().expect("made above");
+        gpu.queue.write_buffer(&bufs.input, 0, picture.as_raw());
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
         let groups = (w.div_ceil(8), h.div_ceil(8));
+        // Lab planes: `cur` holds the current image; the other is written by the next pass.
+        let cur = 0;
+        let names = std::cell::RefCell::new(Vec::new());
         let pass = |enc: &mut wgpu::CommandEncoder,
                     pipe: &wgpu::ComputePipeline,
-                    src: &wgpu::Buffer,
-                    dst: &wgpu::Buffer,
-                    aux: &wgpu::Buffer,
+                    read: usize,
                     axis: u32,
                     radius: i32| {
+            let k = names.borrow().len() as u32;
+            names.borrow_mut().push(pipe_name(pipe, self));
             let u = p.uniforms(w, h, axis, radius);
-            let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            let ubuf = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("lightwarp.stylize.quantize.params"),
                 contents: bytemuck::bytes_of(&u),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
+            let write = 1 - read;
             let group = bind(
                 gpu,
                 &self.layout,
                 &[
                     ubuf.as_entire_binding(),
-                    src.as_entire_binding(),
-                    dst.as_entire_binding(),
-                    aux.as_entire_binding(),
+                    bufs.input.as_entire_binding(),
+                    bufs.l[read].as_entire_binding(),
+                    bufs.ab[read].as_entire_binding(),
+                    bufs.l[write].as_entire_binding(),
+                    bufs.ab[write].as_entire_binding(),
+                    bufs.pair.as_entire_binding(),
+                    bufs.output.as_entire_binding(),
+                    self.lut.as_entire_binding(),
                 ],
             );
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("lightwarp.stylize.quantize"),
-                timestamp_writes: None,
+                timestamp_writes: timer.map(|t| t.compute(k)),
             });
             cp.set_pipeline(pipe);
             cp.set_bind_group(0, &group, &[]);
             cp.dispatch_workgroups(groups.0, groups.1, 1);
         };
-        pass(&mut enc, &self.to_lab, &input, &a, &input, 0, 0);
-        // `a` holds the current Lab image; `b` is scratch.
-        let mut edges_src = &a;
+        // to_lab writes plane 0 (it reads plane 1, unused).
+        pass(&mut enc, &self.to_lab, 1, 0, 0);
+        let dog = |enc: &mut wgpu::CommandEncoder, cur: usize| {
+            if let Some(d) = &p.dog {
+                pass(enc, &self.blur, cur, 0, dog_radius(d));
+            }
+        };
+        let edge_at = p.bilateral.map_or(0, |b| b.edge_iterations);
         if let Some(bl) = &p.bilateral {
             let r = bilateral_radius(bl);
             for it in 0..bl.iterations {
-                if it == bl.edge_iterations && p.dog.is_some() {
-                    enc.copy_buffer_to_buffer(&a, 0, &edges, 0, size);
-                    edges_src = &edges;
+                if it == edge_at {
+                    dog(&mut enc, cur); // the DoG sees the picture after `edge_iterations`
                 }
-                pass(&mut enc, &self.bilateral, &a, &b, &input, 0, r);
-                pass(&mut enc, &self.bilateral, &b, &a, &input, 1, r);
+                pass(&mut enc, &self.bilateral, cur, 0, r);
+                pass(&mut enc, &self.bilateral, 1 - cur, 1, r);
             }
         }
-        if let Some(d) = &p.dog {
-            let r = dog_radius(d);
-            pass(&mut enc, &self.blur, edges_src, &dog1, &input, 0, r);
-            pass(&mut enc, &self.blur, &dog1, &dog2, &input, 1, r);
+        if p.bilateral.is_none_or(|b| edge_at >= b.iterations) {
+            dog(&mut enc, cur);
         }
-        pass(&mut enc, &self.combine, &a, &b, &dog2, 0, 0);
+        pass(&mut enc, &self.combine, cur, 1, 0);
         gpu.queue.submit([enc.finish()]);
-        Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &b)?))
+        let bytes = readback::read_buffer(gpu, &bufs.output)?;
+        let img = image::RgbaImage::from_raw(w, h, bytes)
+            .ok_or_else(|| Error::Gpu("quantize: short readback".into()))?;
+        Ok((img, names.into_inner()))
+    }
+}
+
+/// The pass name of one of the pipelines, for timings.
+fn pipe_name(pipe: &wgpu::ComputePipeline, q: &QuantizePass) -> &'static str {
+    match pipe {
+        p if p == &q.to_lab => "to_lab",
+        p if p == &q.bilateral => "bilateral",
+        p if p == &q.blur => "blur",
+        _ => "combine",
     }
 }
