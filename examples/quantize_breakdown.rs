@@ -12,7 +12,11 @@ fn main() {
     });
     let full = QuantizeParams::default();
     let light = QuantizeParams { bilateral: None, ..full };
+    let only = std::env::args().nth(1);
     for (name, p) in [("full", &full), ("light", &light)] {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
         let mut times: Vec<f64> = (0..8)
             .map(|_| {
                 let t = Instant::now();

@@ -331,13 +331,13 @@ struct Planes {
 }
 
 impl Planes {
-    /// Lab planes of a picture whose pixel `i` is linear RGB `rgb(i)`.
+    /// Lab planes of a picture whose pixel `i` is linear RGB `rgb(i)`, written in place row
+    /// by row (the row is gathered first, a call per pixel, then converted in one loop
+    /// without calls).
     fn from_fn(w: usize, h: usize, rgb: impl Fn(usize) -> [f32; 3] + Sync) -> Planes {
         let mut p = Planes { w, h, l: vec![0.0; w * h], a: vec![0.0; w * h], b: vec![0.0; w * h] };
         p.l.par_chunks_mut(w).zip(p.a.par_chunks_mut(w)).zip(p.b.par_chunks_mut(w)).enumerate().for_each(
             |(y, ((l, a), b))| {
-                // Gather the row first (a closure call per pixel), then convert it in one
-                // loop without calls.
                 let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
                 for x in 0..w {
                     [r[x], g[x], bl[x]] = rgb(y * w + x);
