@@ -1,31 +1,51 @@
-//! Wall times of the CPU quantization (the twin) at 800x600, full and light, beside the GPU
-//! pass on the default adapter: `cargo run --release --example quantize_breakdown`.
+//! Wall times of the quantization, full and light, on the CPU twin and the GPU pass (with
+//! per-pass timestamps where the adapter has them), at 800x600 and 1920x1080:
+//! `cargo run --release --example quantize_breakdown [full|light]`. Median of 7 after a
+//! warm-up; run alone, each size's first calls also pay for first-touch memory.
 use lightwarp::stylize::quantize::{cpu_image, QuantizeParams};
+use lightwarp::{BackendChoice, Engine};
 use std::time::Instant;
 
-fn main() {
-    let (w, h) = (800u32, 600u32);
-    let picture = image::RgbaImage::from_fn(w, h, |x, y| {
-        let (x, y) = (x as f32 / w as f32, y as f32 / h as f32);
-        let q = |v: f32| (v * 255.0) as u8;
-        image::Rgba([q(x), q((x * 7.0 + y * 5.0).sin() * 0.5 + 0.5), q(y), 255])
-    });
-    let full = QuantizeParams::default();
-    let light = QuantizeParams { bilateral: None, ..full };
+fn median_ms(mut f: impl FnMut()) -> (f64, f64) {
+    let mut times: Vec<f64> = (0..8)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .skip(1)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], times[0])
+}
+
+fn main() -> lightwarp::Result<()> {
     let only = std::env::args().nth(1);
-    for (name, p) in [("full", &full), ("light", &light)] {
-        if only.as_deref().is_some_and(|o| o != name) {
-            continue;
+    let engine = Engine::new(BackendChoice::Auto)?;
+    println!("{}", engine.gpu.describe());
+    for (w, h) in [(800u32, 600u32), (1920, 1080)] {
+        let picture = image::RgbaImage::from_fn(w, h, |x, y| {
+            let (x, y) = (x as f32 / w as f32, y as f32 / h as f32);
+            let q = |v: f32| (v * 255.0) as u8;
+            image::Rgba([q(x), q((x * 7.0 + y * 5.0).sin() * 0.5 + 0.5), q(y), 255])
+        });
+        let full = QuantizeParams::default();
+        let light = QuantizeParams { bilateral: None, ..full };
+        for (name, p) in [("full", &full), ("light", &light)] {
+            if only.as_deref().is_some_and(|o| o != name) {
+                continue;
+            }
+            let (cpu, cpu_min) = median_ms(|| drop(cpu_image(&picture, p)));
+            let (gpu, gpu_min) = median_ms(|| drop(engine.quantize.run(&engine.gpu, &picture, p)));
+            println!("{w}x{h} {name}: cpu {cpu:.1} ms (min {cpu_min:.1}), gpu {gpu:.1} ms (min {gpu_min:.1})");
+            if let Some(timer) = lightwarp::gpu::timer::Timer::new(&engine.gpu, 40) {
+                let (_, names) = engine.quantize.run_timed(&engine.gpu, &picture, p, Some(&timer))?;
+                let t = timer.read(&engine.gpu, names.len() as u32)?;
+                let parts: Vec<String> =
+                    names.iter().zip(&t).map(|(n, d)| format!("{n} {:.1}", d.as_secs_f64() * 1e3)).collect();
+                println!("  gpu passes (ms): {}", parts.join(", "));
+            }
         }
-        let mut times: Vec<f64> = (0..8)
-            .map(|_| {
-                let t = Instant::now();
-                let _ = cpu_image(&picture, p);
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .skip(1)
-            .collect();
-        times.sort_by(f64::total_cmp);
-        println!("cpu {w}x{h} {name}: median {:.1} ms (min {:.1})", times[times.len() / 2], times[0]);
     }
+    Ok(())
 }
