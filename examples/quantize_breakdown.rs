@@ -1,6 +1,7 @@
 //! Wall times of the quantization, full and light, on the CPU twin and the GPU pass (with
 //! per-pass timestamps where the adapter has them), at 800x600 and 1920x1080:
-//! `cargo run --release --example quantize_breakdown [full|light]`. Median of 7 after a
+//! `cargo run --release --example quantize_breakdown [full|full4|light]` (full4: 4 bilateral
+//! iterations, as the OpenCV peer in BENCHMARKS.md). Median of 7 after a
 //! warm-up; run alone, each size's first calls also pay for first-touch memory.
 use lightwarp::stylize::quantize::{cpu_image, QuantizeParams};
 use lightwarp::{BackendChoice, Engine};
@@ -31,13 +32,19 @@ fn main() -> lightwarp::Result<()> {
         });
         let full = QuantizeParams::default();
         let light = QuantizeParams { bilateral: None, ..full };
-        for (name, p) in [("full", &full), ("light", &light)] {
+        // The OpenCV peer's configuration: 4 bilateral iterations.
+        let bilateral4 =
+            full.bilateral.map(|b| lightwarp::stylize::quantize::Bilateral { iterations: 4, ..b });
+        let full4 = QuantizeParams { bilateral: bilateral4, ..full };
+        for (name, p) in [("full", &full), ("full4", &full4), ("light", &light)] {
             if only.as_deref().is_some_and(|o| o != name) {
                 continue;
             }
             let (cpu, cpu_min) = median_ms(|| drop(cpu_image(&picture, p)));
             let (gpu, gpu_min) = median_ms(|| drop(engine.quantize.run(&engine.gpu, &picture, p)));
-            println!("{w}x{h} {name}: cpu {cpu:.1} ms (min {cpu_min:.1}), gpu {gpu:.1} ms (min {gpu_min:.1})");
+            println!(
+                "{w}x{h} {name}: cpu {cpu:.1} ms (min {cpu_min:.1}), gpu {gpu:.1} ms (min {gpu_min:.1})"
+            );
             if let Some(timer) = lightwarp::gpu::timer::Timer::new(&engine.gpu, 40) {
                 let (_, names) = engine.quantize.run_timed(&engine.gpu, &picture, p, Some(&timer))?;
                 let t = timer.read(&engine.gpu, names.len() as u32)?;

@@ -369,8 +369,38 @@ fn padded(row: &[f32], r: usize) -> Vec<f32> {
 }
 
 /// One output row of a bilateral direction: `tap(j)` gives the three planes' samples at
-/// offset j − r for every pixel of the row.
+/// offset j − r for every pixel of the row. The bilateral is most of the full path's time,
+/// so on x86-64 CPUs with AVX2 and FMA the same code is compiled a second time for them
+/// (8 lanes and fused multiply-adds instead of SSE2's 4) and chosen at run time.
 fn bilateral_row<'a>(
+    centre: [&[f32]; 3],
+    tap: impl Fn(usize) -> [&'a [f32]; 3],
+    spatial: &[f32],
+    inv_range: f32,
+    out: [&mut [f32]; 3],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has both features, checked just above.
+        return unsafe { bilateral_row_avx2(centre, tap, spatial, inv_range, out) };
+    }
+    bilateral_row_body(centre, tap, spatial, inv_range, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn bilateral_row_avx2<'a>(
+    centre: [&[f32]; 3],
+    tap: impl Fn(usize) -> [&'a [f32]; 3],
+    spatial: &[f32],
+    inv_range: f32,
+    out: [&mut [f32]; 3],
+) {
+    bilateral_row_body(centre, tap, spatial, inv_range, out)
+}
+
+#[inline(always)]
+fn bilateral_row_body<'a>(
     centre: [&[f32]; 3],
     tap: impl Fn(usize) -> [&'a [f32]; 3],
     spatial: &[f32],
