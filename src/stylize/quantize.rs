@@ -331,23 +331,14 @@ struct Planes {
 }
 
 impl Planes {
-    /// Lab planes of a picture whose pixel `i` is linear RGB `rgb(i)`, written in place row
-    /// by row (the row is gathered first, a call per pixel, then converted in one loop
-    /// without calls).
+    /// Lab planes of a picture whose pixel `i` is linear RGB `rgb(i)`, rows in parallel.
     fn from_fn(w: usize, h: usize, rgb: impl Fn(usize) -> [f32; 3] + Sync) -> Planes {
         let mut p = Planes { w, h, l: vec![0.0; w * h], a: vec![0.0; w * h], b: vec![0.0; w * h] };
-        p.l.par_chunks_mut(w).zip(p.a.par_chunks_mut(w)).zip(p.b.par_chunks_mut(w)).enumerate().for_each(
-            |(y, ((l, a), b))| {
-                let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
-                for x in 0..w {
-                    [r[x], g[x], bl[x]] = rgb(y * w + x);
-                }
-                for x in 0..w {
-                    let c = rgb_to_lab_fast([r[x], g[x], bl[x]]);
-                    (l[x], a[x], b[x]) = (c[0], c[1], c[2]);
-                }
-            },
-        );
+        p.l.par_chunks_mut(w)
+            .zip(p.a.par_chunks_mut(w))
+            .zip(p.b.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, ((l, a), b))| lab_row_into(&rgb, w, y, [l, a, b]));
         p
     }
 
@@ -359,6 +350,20 @@ impl Planes {
     /// Row `y + k` clamped into the picture.
     fn row_clamped(&self, y: usize, k: i32) -> [&[f32]; 3] {
         self.row((y as i32 + k).clamp(0, self.h as i32 - 1) as usize)
+    }
+}
+
+/// Row `y` of a picture (pixel `i` is linear RGB `rgb(i)`) into Lab rows: gathered first
+/// (a call per pixel), then converted in one loop without calls, which vectorizes.
+fn lab_row_into(rgb: &impl Fn(usize) -> [f32; 3], w: usize, y: usize, [l, a, b]: [&mut [f32]; 3]) {
+    let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
+    for x in 0..w {
+        [r[x], g[x], bl[x]] = rgb(y * w + x);
+    }
+    let (l, a, b) = (&mut l[..w], &mut a[..w], &mut b[..w]);
+    for x in 0..w {
+        let c = rgb_to_lab_fast([r[x], g[x], bl[x]]);
+        (l[x], a[x], b[x]) = (c[0], c[1], c[2]);
     }
 }
 
@@ -469,111 +474,181 @@ fn bilateral_planes(src: &Planes, b: &Bilateral, axis: u32) -> Planes {
     out
 }
 
-/// The DoG's two blurs of L along x, as (S(σe), S(√1.6 σe)) planes.
-fn dog_blur_x(l: &[f32], w: usize, d: &Dog) -> (Vec<f32>, Vec<f32>) {
-    let r = dog_radius(d) as usize;
-    let weights = dog_weights(d);
-    let (mut se, mut sr) = (vec![0.0f32; l.len()], vec![0.0f32; l.len()]);
-    se.par_chunks_mut(w).zip(sr.par_chunks_mut(w)).zip(l.par_chunks(w)).for_each(|((oe, or), row)| {
-        let pad = padded(row, r);
-        for (j, wt) in weights.iter().enumerate() {
-            let t = &pad[j..j + w];
-            for x in 0..w {
-                oe[x] += wt[0] * t[x];
-                or[x] += wt[1] * t[x];
-            }
+/// The DoG's two blurs of one row of L along x, (S(σe), S(√1.6 σe)), into zeroed rows.
+fn dog_blur_row(l: &[f32], weights: &[[f32; 2]], oe: &mut [f32], or: &mut [f32]) {
+    let w = l.len();
+    let pad = padded(l, weights.len() / 2);
+    let (oe, or) = (&mut oe[..w], &mut or[..w]);
+    for (j, &[we, wr]) in weights.iter().enumerate() {
+        let t = &pad[j..j + w];
+        for x in 0..w {
+            oe[x] += we * t[x];
+            or[x] += wr * t[x];
         }
-    });
-    (se, sr)
+    }
 }
 
-/// Soft quantization, DoG edges (their y blur fused in) and Lab → linear RGB for every row;
-/// `emit(row_out, x, rgb)` stores a pixel.
-fn combine_rows<T: Send>(
-    lab: &Planes,
-    dog: Option<(&[f32], &[f32], &Dog)>,
+/// A band of rows for the last stage: the source row of each local row (clamped at the
+/// picture's edges, so neighbours are plain offsets), their Lab, and the L the DoG sees.
+struct Strip {
+    rows: Vec<usize>,
+    lab: [Vec<f32>; 3],
+    /// `None`: the DoG sees `lab[0]` (no bilateral).
+    edges: Option<Vec<f32>>,
+}
+
+/// Rows per strip of the last stage: small enough that a strip's planes stay in cache,
+/// large enough that its halo rows (computed twice) cost little.
+const STRIP_ROWS: usize = 48;
+
+/// The last stage in strips of rows, in parallel: soft quantization with its gradient, DoG
+/// edges (both blur directions) and Lab → linear RGB. `fill(strip)` fills a strip's Lab (and
+/// edge L) rows; `emit(row_out, x, rgb)` stores a pixel. A strip's intermediate rows never
+/// leave the cache, so the picture crosses memory once here.
+fn finish_in_strips<T: Send>(
+    (w, h): (usize, usize),
+    fill: impl Fn(&mut Strip) + Sync,
     p: &QuantizeParams,
     out: &mut [T],
     per_pixel: usize,
     emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
 ) {
-    let (w, h) = (lab.w, lab.h);
-    let dq = 100.0 / p.levels as f32;
     let weights = p.dog.as_ref().map(dog_weights).unwrap_or_default();
-    out.par_chunks_mut(w * per_pixel).enumerate().for_each(|(y, row_out)| {
-        let [l, a, b] = lab.row(y);
-        let (up, down) = (lab.row_clamped(y, -1)[0], lab.row_clamped(y, 1)[0]);
-        // The DoG's blur along y for this row.
-        let mut dog_l = vec![1.0f32; w];
-        if let Some((se, sr, d)) = dog {
-            let r = weights.len() as i32 / 2;
-            let (mut ye, mut yr) = (vec![0.0f32; w], vec![0.0f32; w]);
-            for (j, wt) in weights.iter().enumerate() {
-                let src = (y as i32 + j as i32 - r).clamp(0, h as i32 - 1) as usize * w;
-                let (te, tr) = (&se[src..src + w], &sr[src..src + w]);
-                for x in 0..w {
-                    ye[x] += wt[0] * te[x];
-                    yr[x] += wt[1] * tr[x];
-                }
-            }
-            for x in 0..w {
-                let diff = ye[x] - d.tau * yr[x];
-                dog_l[x] = if diff > 0.0 { 1.0 } else { 1.0 + tanh_fast(d.phi_e * diff) };
+    let halo = (weights.len() / 2).max(1);
+    out.par_chunks_mut(STRIP_ROWS * w * per_pixel).enumerate().for_each(|(k, chunk)| {
+        let (y0, n) = (k * STRIP_ROWS, chunk.len() / (w * per_pixel));
+        let rows: Vec<usize> = (y0 as i64 - halo as i64..(y0 + n + halo) as i64)
+            .map(|y| y.clamp(0, h as i64 - 1) as usize)
+            .collect();
+        let len = rows.len() * w;
+        let mut strip = Strip { rows, lab: std::array::from_fn(|_| vec![0.0; len]), edges: None };
+        fill(&mut strip);
+        let (mut se, mut sr) = (vec![0.0f32; len], vec![0.0f32; len]);
+        if p.dog.is_some() {
+            let edges = strip.edges.as_ref().unwrap_or(&strip.lab[0]);
+            for ((l, oe), or) in edges.chunks(w).zip(se.chunks_mut(w)).zip(sr.chunks_mut(w)) {
+                dog_blur_row(l, &weights, oe, or);
             }
         }
-        // Arithmetic for the whole row first (vectorizable), then the stores.
-        let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
-        let lp = padded(l, 1);
-        for x in 0..w {
-            let gx = lp[x + 2] - lp[x];
-            let gy = down[x] - up[x];
-            let grad = 0.5 * (gx * gx + gy * gy).sqrt();
-            let t = (grad / p.grad_scale).clamp(0.0, 1.0);
-            let phi = p.sharpness.0 + (p.sharpness.1 - p.sharpness.0) * t;
-            let qn = floor_fast(l[x] / dq + 0.5) * dq;
-            let lq = (qn + 0.5 * dq * tanh_fast(phi * (l[x] - qn))) * dog_l[x];
-            let rgb = lab_to_rgb([lq, a[x], b[x]]);
-            (r[x], g[x], bl[x]) = (rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0));
-        }
-        for x in 0..w {
-            emit(row_out, x, [r[x], g[x], bl[x]]);
+        for (i, row_out) in chunk.chunks_mut(w * per_pixel).enumerate() {
+            let c = i + halo;
+            let dog = p.dog.as_ref().map(|d| {
+                let band = |plane| {
+                    (c - weights.len() / 2..=c + weights.len() / 2).map(|j| row_of(plane, w, j)).collect()
+                };
+                (band(&se), band(&sr), d)
+            });
+            let [l, a, b] = strip.lab.each_ref().map(|plane| row_of(plane, w, c));
+            let (up, down) = (row_of(&strip.lab[0], w, c - 1), row_of(&strip.lab[0], w, c + 1));
+            let rgb = combine_row(l, up, down, [a, b], dog, &weights, p);
+            for (x, v) in rgb.into_iter().enumerate() {
+                emit(row_out, x, v);
+            }
         }
     });
 }
 
-/// The stylization on Lab planes, ending in `combine_rows`.
-fn stylize_planes<T: Send>(
-    mut lab: Planes,
+/// Row `j` of a plane `w` wide.
+fn row_of(plane: &[f32], w: usize, j: usize) -> &[f32] {
+    &plane[j * w..(j + 1) * w]
+}
+
+/// The DoG's x-blurred rows (S(σe), S(√1.6 σe)) of the band around one row, and its
+/// parameters.
+type DogBand<'a> = (Vec<&'a [f32]>, Vec<&'a [f32]>, &'a Dog);
+
+/// One row of the last stage: `up` and `down` are the L rows around `l`, `dog` the DoG's
+/// x-blurred rows of the band around it. Linear RGB out.
+fn combine_row(
+    l: &[f32],
+    up: &[f32],
+    down: &[f32],
+    [a, b]: [&[f32]; 2],
+    dog: Option<DogBand>,
+    weights: &[[f32; 2]],
+    p: &QuantizeParams,
+) -> Vec<[f32; 3]> {
+    let w = l.len();
+    let (up, down, a, b) = (&up[..w], &down[..w], &a[..w], &b[..w]);
+    // Fresh rows: the compiler knows they alias nothing, so the loops need no checks.
+    let mut dog_l = vec![1.0f32; w];
+    if let Some((se, sr, d)) = dog {
+        let (mut ye, mut yr) = (vec![0.0f32; w], vec![0.0f32; w]);
+        for ((te, tr), &[we, wr]) in se.iter().zip(&sr).zip(weights) {
+            let (te, tr) = (&te[..w], &tr[..w]);
+            for x in 0..w {
+                ye[x] += we * te[x];
+                yr[x] += wr * tr[x];
+            }
+        }
+        let (tau, phi_e) = (d.tau, d.phi_e);
+        for x in 0..w {
+            let diff = ye[x] - tau * yr[x];
+            dog_l[x] = if diff > 0.0 { 1.0 } else { 1.0 + tanh_fast(phi_e * diff) };
+        }
+    }
+    let dq = 100.0 / p.levels as f32;
+    let (phi_lo, phi_hi, grad_scale) = (p.sharpness.0, p.sharpness.1, p.grad_scale);
+    let lp = padded(l, 1);
+    let (lp, l) = (&lp[..w + 2], &l[..w]);
+    let mut out = vec![[0.0f32; 3]; w];
+    for x in 0..w {
+        let gx = lp[x + 2] - lp[x];
+        let gy = down[x] - up[x];
+        let grad = 0.5 * (gx * gx + gy * gy).sqrt();
+        let t = (grad / grad_scale).clamp(0.0, 1.0);
+        let phi = phi_lo + (phi_hi - phi_lo) * t;
+        let qn = floor_fast(l[x] / dq + 0.5) * dq;
+        let lq = (qn + 0.5 * dq * tanh_fast(phi * (l[x] - qn))) * dog_l[x];
+        let rgb = lab_to_rgb([lq, a[x], b[x]]);
+        out[x] = [rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0)];
+    }
+    out
+}
+
+/// The whole CPU stylization of a `w` x `h` picture whose pixel `i` is linear RGB `rgb(i)`.
+/// Without bilateral only the strips run, straight from the input.
+fn stylize<T: Send>(
+    (w, h): (usize, usize),
+    rgb: impl Fn(usize) -> [f32; 3] + Sync,
     p: &QuantizeParams,
     out: &mut [T],
     per_pixel: usize,
     emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
 ) {
-    let mut edges = None;
-    if let Some(b) = &p.bilateral {
-        for it in 0..b.iterations {
-            if it == b.edge_iterations {
-                edges = p.dog.map(|d| dog_blur_x(&lab.l, lab.w, &d));
+    let Some(b) = &p.bilateral else {
+        let fill = |s: &mut Strip| {
+            let [l, a, bb] = &mut s.lab;
+            for (((y, l), a), bb) in
+                s.rows.iter().zip(l.chunks_mut(w)).zip(a.chunks_mut(w)).zip(bb.chunks_mut(w))
+            {
+                lab_row_into(&rgb, w, *y, [l, a, bb]);
             }
-            lab = bilateral_planes(&bilateral_planes(&lab, b, 0), b, 1);
-        }
-    }
-    if edges.is_none() {
-        edges = p.dog.map(|d| dog_blur_x(&lab.l, lab.w, &d));
-    }
-    let dog = match (&edges, &p.dog) {
-        (Some((se, sr)), Some(d)) => Some((se.as_slice(), sr.as_slice(), d)),
-        _ => None,
+        };
+        return finish_in_strips((w, h), fill, p, out, per_pixel, emit);
     };
-    combine_rows(&lab, dog, p, out, per_pixel, emit);
+    let mut planes = Planes::from_fn(w, h, &rgb);
+    let mut edges_l = None;
+    for it in 0..b.iterations {
+        if it == b.edge_iterations && p.dog.is_some() {
+            edges_l = Some(planes.l.clone());
+        }
+        planes = bilateral_planes(&bilateral_planes(&planes, b, 0), b, 1);
+    }
+    let fill = |s: &mut Strip| {
+        let take =
+            |plane: &[f32]| s.rows.iter().flat_map(|&y| plane[y * w..(y + 1) * w].iter().copied()).collect();
+        s.lab = [take(&planes.l), take(&planes.a), take(&planes.b)];
+        s.edges = edges_l.as_deref().map(take);
+    };
+    finish_in_strips((w, h), fill, p, out, per_pixel, emit);
 }
 
 /// The whole stylization on the CPU: linear RGBA in, linear RGBA out (alpha passes through).
 pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4]> {
-    let (w, h) = (w as usize, h as usize);
-    let lab = Planes::from_fn(w, h, |i| [rgba[i][0], rgba[i][1], rgba[i][2]]);
     let mut out: Vec<[f32; 4]> = rgba.to_vec();
-    stylize_planes(lab, p, &mut out, 1, |row, x, c| [row[x][0], row[x][1], row[x][2]] = c);
+    let rgb = |i: usize| [rgba[i][0], rgba[i][1], rgba[i][2]];
+    stylize((w as usize, h as usize), rgb, p, &mut out, 1, |row, x, c| [row[x][0], row[x][1], row[x][2]] = c);
     out
 }
 
@@ -582,12 +657,12 @@ pub fn cpu_image(picture: &image::RgbaImage, p: &QuantizeParams) -> image::RgbaI
     let (w, h) = (picture.width() as usize, picture.height() as usize);
     let decode: Vec<f32> = (0..=255u8).map(crate::view::curvature::from_srgb8).collect();
     let raw = picture.as_raw();
-    let lab = Planes::from_fn(w, h, |i| {
+    let rgb = |i: usize| {
         [decode[raw[4 * i] as usize], decode[raw[4 * i + 1] as usize], decode[raw[4 * i + 2] as usize]]
-    });
+    };
     let encode = srgb8_table();
     let mut out = raw.clone();
-    stylize_planes(lab, p, &mut out, 4, |row, x, c| {
+    stylize((w, h), rgb, p, &mut out, 4, |row, x, c| {
         let q = |v: f32| encode[(v.min(1.0) * SRGB_STEPS as f32 + 0.5) as usize];
         [row[4 * x], row[4 * x + 1], row[4 * x + 2]] = [q(c[0]), q(c[1]), q(c[2])];
     });
