@@ -289,13 +289,13 @@ fn tanh_fast(x: f32) -> f32 {
     ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
-/// ∛x for x ≥ 0: an exponent-bits first guess and three Newton steps (relative error
-/// ~1e-7), vectorizable unlike libm's cbrtf.
+/// ∛x for x ≥ 0: an exponent-bits first guess (within ~5%) and two Newton steps (relative
+/// error ~1e-5, a thousandth of an L unit), vectorizable unlike libm's cbrtf.
 #[inline(always)]
 fn cbrt_fast(x: f32) -> f32 {
     let x = x.max(1e-30);
     let mut y = f32::from_bits(x.to_bits() / 3 + 709_921_077);
-    for _ in 0..3 {
+    for _ in 0..2 {
         y -= (y * y * y - x) / (3.0 * y * y);
     }
     y
@@ -499,11 +499,11 @@ struct Strip {
 
 /// Rows per strip of the last stage: small enough that a strip's planes stay in cache,
 /// large enough that its halo rows (computed twice) cost little.
-const STRIP_ROWS: usize = 48;
+const STRIP_ROWS: usize = 64;
 
 /// The last stage in strips of rows, in parallel: soft quantization with its gradient, DoG
 /// edges (both blur directions) and Lab → linear RGB. `fill(strip)` fills a strip's Lab (and
-/// edge L) rows; `emit(row_out, x, rgb)` stores a pixel. A strip's intermediate rows never
+/// edge L) rows; `store(row_out, [r, g, b])` stores a row of linear RGB. A strip's intermediate rows never
 /// leave the cache, so the picture crosses memory once here.
 fn finish_in_strips<T: Send>(
     (w, h): (usize, usize),
@@ -511,7 +511,7 @@ fn finish_in_strips<T: Send>(
     p: &QuantizeParams,
     out: &mut [T],
     per_pixel: usize,
-    emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
+    store: impl Fn(&mut [T], [Vec<f32>; 3]) + Sync,
 ) {
     let weights = p.dog.as_ref().map(dog_weights).unwrap_or_default();
     let halo = (weights.len() / 2).max(1);
@@ -541,9 +541,7 @@ fn finish_in_strips<T: Send>(
             let [l, a, b] = strip.lab.each_ref().map(|plane| row_of(plane, w, c));
             let (up, down) = (row_of(&strip.lab[0], w, c - 1), row_of(&strip.lab[0], w, c + 1));
             let rgb = combine_row(l, up, down, [a, b], dog, &weights, p);
-            for (x, v) in rgb.into_iter().enumerate() {
-                emit(row_out, x, v);
-            }
+            store(row_out, rgb);
         }
     });
 }
@@ -567,7 +565,7 @@ fn combine_row(
     dog: Option<DogBand>,
     weights: &[[f32; 2]],
     p: &QuantizeParams,
-) -> Vec<[f32; 3]> {
+) -> [Vec<f32>; 3] {
     let w = l.len();
     let (up, down, a, b) = (&up[..w], &down[..w], &a[..w], &b[..w]);
     // Fresh rows: the compiler knows they alias nothing, so the loops need no checks.
@@ -591,7 +589,7 @@ fn combine_row(
     let (phi_lo, phi_hi, grad_scale) = (p.sharpness.0, p.sharpness.1, p.grad_scale);
     let lp = padded(l, 1);
     let (lp, l) = (&lp[..w + 2], &l[..w]);
-    let mut out = vec![[0.0f32; 3]; w];
+    let (mut r, mut g, mut bl) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
     for x in 0..w {
         let gx = lp[x + 2] - lp[x];
         let gy = down[x] - up[x];
@@ -601,9 +599,9 @@ fn combine_row(
         let qn = floor_fast(l[x] / dq + 0.5) * dq;
         let lq = (qn + 0.5 * dq * tanh_fast(phi * (l[x] - qn))) * dog_l[x];
         let rgb = lab_to_rgb([lq, a[x], b[x]]);
-        out[x] = [rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0)];
+        (r[x], g[x], bl[x]) = (rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0));
     }
-    out
+    [r, g, bl]
 }
 
 /// The whole CPU stylization of a `w` x `h` picture whose pixel `i` is linear RGB `rgb(i)`.
@@ -614,7 +612,7 @@ fn stylize<T: Send>(
     p: &QuantizeParams,
     out: &mut [T],
     per_pixel: usize,
-    emit: impl Fn(&mut [T], usize, [f32; 3]) + Sync,
+    store: impl Fn(&mut [T], [Vec<f32>; 3]) + Sync,
 ) {
     let Some(b) = &p.bilateral else {
         let fill = |s: &mut Strip| {
@@ -625,7 +623,7 @@ fn stylize<T: Send>(
                 lab_row_into(&rgb, w, *y, [l, a, bb]);
             }
         };
-        return finish_in_strips((w, h), fill, p, out, per_pixel, emit);
+        return finish_in_strips((w, h), fill, p, out, per_pixel, store);
     };
     let mut planes = Planes::from_fn(w, h, &rgb);
     let mut edges_l = None;
@@ -641,14 +639,18 @@ fn stylize<T: Send>(
         s.lab = [take(&planes.l), take(&planes.a), take(&planes.b)];
         s.edges = edges_l.as_deref().map(take);
     };
-    finish_in_strips((w, h), fill, p, out, per_pixel, emit);
+    finish_in_strips((w, h), fill, p, out, per_pixel, store);
 }
 
 /// The whole stylization on the CPU: linear RGBA in, linear RGBA out (alpha passes through).
 pub fn cpu(rgba: &[[f32; 4]], w: u32, h: u32, p: &QuantizeParams) -> Vec<[f32; 4]> {
     let mut out: Vec<[f32; 4]> = rgba.to_vec();
     let rgb = |i: usize| [rgba[i][0], rgba[i][1], rgba[i][2]];
-    stylize((w as usize, h as usize), rgb, p, &mut out, 1, |row, x, c| [row[x][0], row[x][1], row[x][2]] = c);
+    stylize((w as usize, h as usize), rgb, p, &mut out, 1, |row, [r, g, b]| {
+        for (px, ((r, g), b)) in row.iter_mut().zip(r.iter().zip(&g).zip(&b)) {
+            [px[0], px[1], px[2]] = [*r, *g, *b];
+        }
+    });
     out
 }
 
@@ -660,23 +662,25 @@ pub fn cpu_image(picture: &image::RgbaImage, p: &QuantizeParams) -> image::RgbaI
     let rgb = |i: usize| {
         [decode[raw[4 * i] as usize], decode[raw[4 * i + 1] as usize], decode[raw[4 * i + 2] as usize]]
     };
-    let encode = srgb8_table();
     let mut out = raw.clone();
-    stylize((w, h), rgb, p, &mut out, 4, |row, x, c| {
-        let q = |v: f32| encode[(v.min(1.0) * SRGB_STEPS as f32 + 0.5) as usize];
-        [row[4 * x], row[4 * x + 1], row[4 * x + 2]] = [q(c[0]), q(c[1]), q(c[2])];
+    stylize((w, h), rgb, p, &mut out, 4, |row, rgb| {
+        // Encode each channel in its own loop (vectorizable), then interleave.
+        let [r, g, b] = rgb.map(|c| c.iter().map(|&v| to_srgb8_fast(v)).collect::<Vec<u8>>());
+        for (px, ((r, g), b)) in row.chunks_exact_mut(4).zip(r.iter().zip(&g).zip(&b)) {
+            [px[0], px[1], px[2]] = [*r, *g, *b];
+        }
     });
     image::RgbaImage::from_raw(w as u32, h as u32, out).expect("same size as the input")
 }
 
-const SRGB_STEPS: usize = 65535;
-
-/// Linear [0, 1] → sRGB8 in 65,536 steps (a twentieth of an 8-bit level near black).
-fn srgb8_table() -> &'static [u8] {
-    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        (0..=SRGB_STEPS).map(|i| crate::view::curvature::to_srgb8(i as f32 / SRGB_STEPS as f32)).collect()
-    })
+/// Linear [0, 1] → sRGB8 without a table or libm, so it vectorizes: v^(1/2.4) = c·√√c with
+/// c = ∛v, and the rounding by the 2²³ trick.
+#[inline(always)]
+fn to_srgb8_fast(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let c = cbrt_fast(v);
+    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * c * c.sqrt().sqrt() - 0.055 };
+    ((s * 255.0 + 8_388_608.0).to_bits() & 0xFF) as u8
 }
 
 /// The DoG's two Gaussian weights per offset −r..=r, each set normalised to sum 1.
