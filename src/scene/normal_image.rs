@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::gbuffer::{GBuffer, DEFAULT_ALBEDO};
 use crate::scene::{Camera, CameraSpec};
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// How colour values encode normals.
@@ -139,8 +140,8 @@ impl NormalImage {
         let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
         let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
-        let raw: Vec<[f32; 4]> = img.to_rgba32f().pixels().map(|p| p.0).collect();
-        if raw.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+        let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(img.to_rgba32f().as_raw());
+        if raw.par_iter().any(|p| !p.iter().all(|v| v.is_finite())) {
             return Err(Error::input(path, "the normal image holds NaN or infinite values"));
         }
         let encoding = match spec.encoding {
@@ -148,7 +149,7 @@ impl NormalImage {
             e => e,
         };
         let mut decoded: Vec<Vec3> =
-            raw.iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
+            raw.par_iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
         let (mask, mask_source) = match &spec.mask {
             Some(m) => (read_mask(m, width, height)?, "the mask image"),
             None => auto_mask(&raw, &decoded, img.color().has_alpha(), width, height),
@@ -158,11 +159,11 @@ impl NormalImage {
             g => g,
         };
         if green == GreenAxis::Down {
-            decoded.iter_mut().for_each(|n| n.y = -n.y);
+            decoded.par_iter_mut().for_each(|n| n.y = -n.y);
         }
         let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
         let normals = decoded
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(i, n)| {
                 let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0 && d[i].is_finite());
@@ -194,7 +195,7 @@ impl NormalImage {
     pub fn gbuffer(&self, scale: u32) -> GBuffer {
         let (w, h) = (self.width * scale, self.height * scale);
         let mut gb = GBuffer::new(w, h, (0.0, 1.0 / h as f32));
-        for (i, (t, a)) in gb.texels.iter_mut().zip(&mut gb.albedo).enumerate() {
+        gb.texels.par_iter_mut().zip(&mut gb.albedo).enumerate().for_each(|(i, (t, a))| {
             let (x, y) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
             // Source pixel coordinates of this pixel's centre.
             let s = Vec2::new((x + 0.5) / scale as f32 - 0.5, (y + 0.5) / scale as f32 - 0.5);
@@ -202,7 +203,7 @@ impl NormalImage {
                 *t = [n.x, n.y, n.z, d];
                 *a = [c.x, c.y, c.z, 1.0];
             }
-        }
+        });
         gb
     }
 
@@ -257,22 +258,23 @@ fn linear_to_srgb(v: f32) -> f32 {
 /// so a reading that turns many pixels away is the wrong one.
 fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
     // Lossy float codecs (DWAB) leave tiny negatives in encoded maps; signed data has many.
-    let negative = raw.iter().filter(|p| p[..3].iter().any(|&v| v < -0.01)).count();
+    let negative = raw.par_iter().filter(|p| p[..3].iter().any(|&v| v < -0.01)).count();
     if is_float && negative * 100 > raw.len() {
         return NormalEncoding::Signed;
     }
     let away = |e: NormalEncoding| {
-        let n = raw.iter().filter(|p| {
+        let n = raw.par_iter().filter(|p| {
             let n = decode(Vec3::new(p[0], p[1], p[2]), e);
             n.length() > 0.5 && n.z < -0.1 * n.length()
         });
         n.count() as f32 / raw.len() as f32
     };
-    if away(NormalEncoding::Linear) > 0.02 && away(NormalEncoding::Srgb) < 0.002 {
+    let linear_away = away(NormalEncoding::Linear);
+    if linear_away > 0.02 && away(NormalEncoding::Srgb) < 0.002 {
         log::warn!(
             "the normals read as sRGB-encoded (a linear reading faces {:.0}% of pixels away); \
              pass --normal-encoding to choose",
-            away(NormalEncoding::Linear) * 100.0
+            linear_away * 100.0
         );
         NormalEncoding::Srgb
     } else {
@@ -286,7 +288,7 @@ fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
 fn guess_green(normals: &[Vec3], mask: &[bool], w: usize) -> GreenAxis {
     let h = normals.len() / w;
     let g: Vec<Vec2> = normals
-        .iter()
+        .par_iter()
         .zip(mask)
         .map(|(n, &m)| if m { -n.truncate() / n.z.max(0.2) } else { Vec2::ZERO })
         .collect();
@@ -296,17 +298,16 @@ fn guess_green(normals: &[Vec3], mask: &[bool], w: usize) -> GreenAxis {
         let (x, y) = (i % w, i / w);
         x > r && y > r && x + r + 1 < w && y + r + 1 < h && mask[i]
     };
-    let (mut up, mut down) = (0.0f64, 0.0f64);
-    for i in (0..normals.len()).filter(|&i| inside(i)) {
-        if ![i - 1, i + 1, i - w, i + w].iter().all(|&j| mask[j]) {
-            continue;
-        }
-        // View y points up the picture, against the rows.
-        let dgx_dy = (g[i - w].x - g[i + w].x) * 0.5;
-        let dgy_dx = (g[i + 1].y - g[i - 1].y) * 0.5;
-        up += ((dgx_dy - dgy_dx) as f64).powi(2);
-        down += ((dgx_dy + dgy_dx) as f64).powi(2);
-    }
+    let (up, down) = (0..normals.len())
+        .into_par_iter()
+        .filter(|&i| inside(i) && [i - 1, i + 1, i - w, i + w].iter().all(|&j| mask[j]))
+        .map(|i| {
+            // View y points up the picture, against the rows.
+            let dgx_dy = (g[i - w].x - g[i + w].x) * 0.5;
+            let dgy_dx = (g[i + 1].y - g[i - 1].y) * 0.5;
+            (((dgx_dy - dgy_dx) as f64).powi(2), ((dgx_dy + dgy_dx) as f64).powi(2))
+        })
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
     if down < CURL_RATIO * up {
         log::warn!(
             "the green channel points down (DirectX convention): pass --green up to read it the other way"
@@ -326,6 +327,7 @@ const CURL_RATIO: f64 = 0.5;
 fn box_blur(v: &[Vec2], w: usize, h: usize, step: usize) -> Vec<Vec2> {
     let r = CURL_BLUR as isize;
     (0..v.len())
+        .into_par_iter()
         .map(|i| {
             let (x, y) = ((i % w) as isize, (i / w) as isize);
             let (pos, len) = if step == 1 { (x, w as isize) } else { (y, h as isize) };
