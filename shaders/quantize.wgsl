@@ -14,9 +14,7 @@ struct Q {
     size: vec2<u32>,
     axis: u32,          // 0: along x, 1: along y
     radius: i32,
-    sigma_d: f32,       // bilateral: spatial sigma, pixels
     sigma_r: f32,       // bilateral: range sigma, Lab units
-    sigma_e: f32,       // DoG: inner sigma (outer is sqrt(1.6) times it)
     levels: f32,        // quantization bins over L in [0, 100]
     phi_lo: f32,        // sharpness in flat regions
     phi_hi: f32,        // sharpness at luminance edges
@@ -25,7 +23,9 @@ struct Q {
     phi_e: f32,
     dog: u32,
     dog_radius: i32,    // combine: radius of the DoG's y blur
+    _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
     // Per offset k + MAX_RADIUS: the DoG's two normalised Gaussian weights (x, y) and the
     // bilateral's spatial weight (z), tabled on the CPU so no tap evaluates exp for them.
     taps: array<vec4<f32>, 81>,

@@ -108,3 +108,31 @@ pub fn bind(
 pub fn groups(n: u32, size: u32) -> u32 {
     n.div_ceil(size)
 }
+
+/// A uniform buffer holding `value`.
+pub fn uniform_buffer<T: bytemuck::Pod>(gpu: &Gpu, label: &str, value: &T) -> wgpu::Buffer {
+    use wgpu::util::DeviceExt;
+    gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(value),
+        usage: wgpu::BufferUsages::UNIFORM,
+    })
+}
+
+/// Records one compute pass: `pipeline` with `group` at slot 0 over `groups` (x, y)
+/// workgroups, timestamped when `timestamps` is given.
+pub fn dispatch(
+    enc: &mut wgpu::CommandEncoder,
+    label: &str,
+    (pipeline, group): (&wgpu::ComputePipeline, &wgpu::BindGroup),
+    groups: (u32, u32),
+    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timestamps,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass.dispatch_workgroups(groups.0, groups.1, 1);
+}

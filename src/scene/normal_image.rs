@@ -231,26 +231,13 @@ impl NormalImage {
         }
         (cover >= 0.5).then(|| Some((n.try_normalize()?, d / cover, c / cover))).flatten()
     }
-
-    /// Whether the file gave base colours.
-    pub fn has_albedo(&self) -> bool {
-        self.albedo.is_some()
-    }
 }
 
 fn decode(v: Vec3, encoding: NormalEncoding) -> Vec3 {
     match encoding {
         NormalEncoding::Signed => v,
-        NormalEncoding::Srgb => v.map(linear_to_srgb) * 2.0 - 1.0,
+        NormalEncoding::Srgb => v.map(crate::view::curvature::linear_to_srgb) * 2.0 - 1.0,
         NormalEncoding::Linear | NormalEncoding::Auto => v * 2.0 - 1.0,
-    }
-}
-
-fn linear_to_srgb(v: f32) -> f32 {
-    if v <= 0.003_130_8 {
-        v * 12.92
-    } else {
-        1.055 * v.max(0.0).powf(1.0 / 2.4) - 0.055
     }
 }
 
@@ -457,7 +444,7 @@ fn read_albedo(path: &Path, w: u32, h: u32) -> Result<Vec<Vec3>> {
             if float {
                 c
             } else {
-                c.map(crate::scene::formats::srgb_to_linear)
+                c.map(crate::view::curvature::srgb_to_linear)
             }
         })
         .collect())

@@ -257,11 +257,7 @@ impl ShadingPass {
             pad: [0.0; 3],
             env_from_view: cols.map(|c| [c[0], c[1], c[2], 0.0]),
         };
-        let ubuf = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.shading.params"),
-            contents: bytemuck::bytes_of(&u),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let ubuf = compute::uniform_buffer(gpu, "lightwarp.shading.params", &u);
         let out = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lightwarp.shading.radiance"),
             size: w as u64 * h as u64 * 16,
@@ -286,15 +282,9 @@ impl ShadingPass {
             ],
         );
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("lightwarp.shading"),
-                timestamp_writes: timer.map(|(t, k)| t.compute(k)),
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(compute::groups(w, 8), compute::groups(h, 8), 1);
-        }
+        let groups = (compute::groups(w, 8), compute::groups(h, 8));
+        let stamps = timer.map(|(t, k)| t.compute(k));
+        compute::dispatch(&mut enc, "lightwarp.shading", (&self.pipeline, &group), groups, stamps);
         gpu.queue.submit([enc.finish()]);
         Ok(out)
     }

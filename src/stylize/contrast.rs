@@ -6,7 +6,6 @@ use crate::error::{Error, Result};
 use crate::gpu::compute::{self, bind, storage, uniform};
 use crate::gpu::Gpu;
 use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
 
 /// Checks γ's range.
 pub fn check_gamma(gamma: f32) -> Result<()> {
@@ -64,24 +63,19 @@ impl ContrastPass {
     ) {
         let count = (radiance.size() / 16) as u32;
         let u = Uniforms { count, gamma, pad: [0; 2] };
-        let ubuf = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.stylize.contrast"),
-            contents: bytemuck::bytes_of(&u),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let ubuf = compute::uniform_buffer(gpu, "lightwarp.stylize.contrast", &u);
         let group = bind(gpu, &self.layout, &[ubuf.as_entire_binding(), radiance.as_entire_binding()]);
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("lightwarp.stylize.contrast"),
-                timestamp_writes: timer.map(|(t, k)| t.compute(k)),
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            // 2D dispatch: a 1920x1080 image needs more than 65535 groups of 64 in x.
-            let groups = compute::groups(count, 64);
-            pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
-        }
+        // 2D dispatch: a 1920x1080 image needs more than 65535 groups of 64 in x.
+        let n = compute::groups(count, 64);
+        let stamps = timer.map(|(t, k)| t.compute(k));
+        compute::dispatch(
+            &mut enc,
+            "lightwarp.stylize.contrast",
+            (&self.pipeline, &group),
+            (n.min(65535), n.div_ceil(65535)),
+            stamps,
+        );
         gpu.queue.submit([enc.finish()]);
     }
 }

@@ -88,21 +88,14 @@ impl QuantizeParams {
         Ok(())
     }
 
-    fn uniforms(&self, w: u32, h: u32, axis: u32, radius: i32) -> Uniforms {
-        let b = self.bilateral.unwrap_or(Bilateral {
-            iterations: 0,
-            edge_iterations: 0,
-            sigma_d: 1.0,
-            sigma_r: 1.0,
-        });
+    /// The shader's uniforms for a `w` x `h` picture; each pass sets `axis` and `radius`.
+    fn uniforms(&self, w: u32, h: u32) -> Uniforms {
         let d = self.dog.unwrap_or(Dog { sigma_e: 1.0, tau: 1.0, phi_e: 1.0 });
         Uniforms {
             size: [w, h],
-            axis,
-            radius,
-            sigma_d: b.sigma_d,
-            sigma_r: b.sigma_r,
-            sigma_e: d.sigma_e,
+            axis: 0,
+            radius: 0,
+            sigma_r: self.bilateral.map_or(1.0, |b| b.sigma_r),
             levels: self.levels as f32,
             phi_lo: self.sharpness.0,
             phi_hi: self.sharpness.1,
@@ -111,13 +104,13 @@ impl QuantizeParams {
             phi_e: d.phi_e,
             dog: self.dog.is_some() as u32,
             dog_radius: self.dog.as_ref().map_or(0, dog_radius),
-            pad: 0,
+            pad: [0; 3],
             taps: self.taps(),
         }
     }
 
     /// The shader's tap table (see `taps` in quantize.wgsl).
-    fn taps(&self) -> [[f32; 4]; 2 * MAX_RADIUS + 1] {
+    fn taps(&self) -> [[f32; 4]; TAPS] {
         let mut taps = [[0.0; 4]; 2 * MAX_RADIUS + 1];
         let k_of = |i: usize| i as i32 - MAX_RADIUS as i32;
         if let Some(d) = &self.dog {
@@ -142,9 +135,7 @@ struct Uniforms {
     size: [u32; 2],
     axis: u32,
     radius: i32,
-    sigma_d: f32,
     sigma_r: f32,
-    sigma_e: f32,
     levels: f32,
     phi_lo: f32,
     phi_hi: f32,
@@ -153,12 +144,21 @@ struct Uniforms {
     phi_e: f32,
     dog: u32,
     dog_radius: i32,
-    pad: u32,
-    taps: [[f32; 4]; 2 * MAX_RADIUS + 1],
+    pad: [u32; 3],
+    taps: [[f32; 4]; TAPS],
+}
+
+impl Uniforms {
+    /// These uniforms for a pass along `axis` with filter `radius`.
+    fn at(&self, axis: u32, radius: i32) -> Uniforms {
+        Uniforms { axis, radius, ..*self }
+    }
 }
 
 /// The largest filter radius, bilateral or DoG (σd ≤ 20, σe ≤ 10; see `check`).
 const MAX_RADIUS: usize = 40;
+/// Entries of the tap table: offsets −MAX_RADIUS..=MAX_RADIUS.
+const TAPS: usize = 2 * MAX_RADIUS + 1;
 
 fn bilateral_radius(b: &Bilateral) -> i32 {
     (2.0 * b.sigma_d).ceil() as i32
@@ -172,46 +172,6 @@ fn dog_radius(d: &Dog) -> i32 {
 
 const D: f32 = 6.0 / 29.0;
 
-fn lab_f_exact(t: f32) -> f32 {
-    if t > D * D * D {
-        t.cbrt()
-    } else {
-        t / (3.0 * D * D) + 4.0 / 29.0
-    }
-}
-
-/// A smooth function of one variable tabled on [lo, hi] with linear interpolation; exact
-/// outside the range. libm's cbrtf and tanhf cost 50 and 38 ns a call on this machine.
-struct Table {
-    lo: f32,
-    scale: f32,
-    values: Vec<f32>,
-    exact: fn(f32) -> f32,
-}
-
-impl Table {
-    fn new(lo: f32, hi: f32, steps: usize, exact: fn(f32) -> f32) -> Table {
-        let values = (0..=steps).map(|i| exact(lo + (hi - lo) * i as f32 / steps as f32)).collect();
-        Table { lo, scale: steps as f32 / (hi - lo), values, exact }
-    }
-
-    fn get(&self, x: f32) -> f32 {
-        let t = (x - self.lo) * self.scale;
-        if !(t >= 0.0 && t < (self.values.len() - 1) as f32) {
-            return (self.exact)(x);
-        }
-        let i = t as usize;
-        let f = t - i as f32;
-        self.values[i] * (1.0 - f) + self.values[i + 1] * f
-    }
-}
-
-/// Lab's f (cube root above (6/29)³), tabled over the range RGB in [0, 1.5] reaches.
-fn lab_f(t: f32) -> f32 {
-    static TABLE: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| Table::new(0.0, 1.6, 16384, lab_f_exact)).get(t)
-}
-
 fn lab_finv(t: f32) -> f32 {
     if t > D {
         t * t * t
@@ -220,7 +180,8 @@ fn lab_finv(t: f32) -> f32 {
     }
 }
 
-/// Linear RGB → CIELab (D65).
+/// Linear RGB → CIELab (D65), with [`cbrt_fast`] so that pixel loops calling it vectorize.
+#[inline(always)]
 pub fn rgb_to_lab(c: [f32; 3]) -> [f32; 3] {
     let x = (0.4124564 * c[0] + 0.3575761 * c[1] + 0.1804375 * c[2]) / 0.95047;
     let y = 0.2126729 * c[0] + 0.7151522 * c[1] + 0.0721750 * c[2];
@@ -243,6 +204,7 @@ pub fn lab_to_rgb(l: [f32; 3]) -> [f32; 3] {
 }
 
 /// Soft quantization of one L value (Winnemöller's Eq. for Q).
+#[inline(always)]
 pub fn soft_quantize(l: f32, levels: u32, phi: f32) -> f32 {
     let dq = 100.0 / levels as f32;
     let qn = floor_fast(l / dq + 0.5) * dq;
@@ -301,23 +263,14 @@ fn cbrt_fast(x: f32) -> f32 {
     y
 }
 
+/// Lab's f: the cube root above (6/29)³, linear below.
 #[inline(always)]
-fn lab_f_fast(t: f32) -> f32 {
+fn lab_f(t: f32) -> f32 {
     if t > D * D * D {
         cbrt_fast(t)
     } else {
         t / (3.0 * D * D) + 4.0 / 29.0
     }
-}
-
-/// [`rgb_to_lab`] with [`cbrt_fast`], for the twin's pixel loops.
-#[inline(always)]
-fn rgb_to_lab_fast(c: [f32; 3]) -> [f32; 3] {
-    let x = (0.4124564 * c[0] + 0.3575761 * c[1] + 0.1804375 * c[2]) / 0.95047;
-    let y = 0.2126729 * c[0] + 0.7151522 * c[1] + 0.0721750 * c[2];
-    let z = (0.0193339 * c[0] + 0.119_192 * c[1] + 0.9503041 * c[2]) / 1.08883;
-    let fy = lab_f_fast(y);
-    [116.0 * fy - 16.0, 500.0 * (lab_f_fast(x) - fy), 200.0 * (fy - lab_f_fast(z))]
 }
 
 /// A picture as CIELab planes, row-major.
@@ -362,7 +315,7 @@ fn lab_row_into(rgb: &impl Fn(usize) -> [f32; 3], w: usize, y: usize, [l, a, b]:
     }
     let (l, a, b) = (&mut l[..w], &mut a[..w], &mut b[..w]);
     for x in 0..w {
-        let c = rgb_to_lab_fast([r[x], g[x], bl[x]]);
+        let c = rgb_to_lab([r[x], g[x], bl[x]]);
         (l[x], a[x], b[x]) = (c[0], c[1], c[2]);
     }
 }
@@ -585,7 +538,6 @@ fn combine_row(
             dog_l[x] = if diff > 0.0 { 1.0 } else { 1.0 + tanh_fast(phi_e * diff) };
         }
     }
-    let dq = 100.0 / p.levels as f32;
     let (phi_lo, phi_hi, grad_scale) = (p.sharpness.0, p.sharpness.1, p.grad_scale);
     let lp = padded(l, 1);
     let (lp, l) = (&lp[..w + 2], &l[..w]);
@@ -596,8 +548,7 @@ fn combine_row(
         let grad = 0.5 * (gx * gx + gy * gy).sqrt();
         let t = (grad / grad_scale).clamp(0.0, 1.0);
         let phi = phi_lo + (phi_hi - phi_lo) * t;
-        let qn = floor_fast(l[x] / dq + 0.5) * dq;
-        let lq = (qn + 0.5 * dq * tanh_fast(phi * (l[x] - qn))) * dog_l[x];
+        let lq = soft_quantize(l[x], p.levels, phi) * dog_l[x];
         let rgb = lab_to_rgb([lq, a[x], b[x]]);
         (r[x], g[x], bl[x]) = (rgb[0].max(0.0), rgb[1].max(0.0), rgb[2].max(0.0));
     }
@@ -703,10 +654,8 @@ fn dog_weights(d: &Dog) -> Vec<[f32; 2]> {
 /// or a turntable quantizes many frames of one size; allocating and zeroing ~20 MB a frame
 /// cost more than the passes on software adapters).
 pub struct QuantizePass {
-    to_lab: wgpu::ComputePipeline,
-    bilateral: wgpu::ComputePipeline,
-    blur: wgpu::ComputePipeline,
-    combine: wgpu::ComputePipeline,
+    /// One pipeline per [`Stage`], in its order.
+    pipelines: Vec<wgpu::ComputePipeline>,
     layout: wgpu::BindGroupLayout,
     lut: wgpu::Buffer,
     buffers: std::sync::Mutex<Option<Buffers>>,
@@ -786,10 +735,7 @@ impl QuantizePass {
             usage: wgpu::BufferUsages::STORAGE,
         });
         QuantizePass {
-            to_lab: make("to_lab"),
-            bilateral: make("bilateral"),
-            blur: make("blur"),
-            combine: make("combine"),
+            pipelines: Stage::ALL.iter().map(|s| make(s.entry())).collect(),
             layout,
             lut,
             buffers: std::sync::Mutex::new(None),
@@ -819,23 +765,16 @@ impl QuantizePass {
         let bufs = cache.as_ref().expect("made above");
         gpu.queue.write_buffer(&bufs.input, 0, picture.as_raw());
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        let groups = (w.div_ceil(8), h.div_ceil(8));
-        // Lab planes: `cur` holds the current image; the other is written by the next pass.
-        let cur = 0;
-        let names = std::cell::RefCell::new(Vec::new());
-        let pass = |enc: &mut wgpu::CommandEncoder,
-                    pipe: &wgpu::ComputePipeline,
-                    read: usize,
-                    axis: u32,
-                    radius: i32| {
-            let k = names.borrow().len() as u32;
-            names.borrow_mut().push(pipe_name(pipe, self));
-            let u = p.uniforms(w, h, axis, radius);
-            let ubuf = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("lightwarp.stylize.quantize.params"),
-                contents: bytemuck::bytes_of(&u),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let groups = (compute::groups(w, 8), compute::groups(h, 8));
+        let base = p.uniforms(w, h);
+        let stages = std::cell::RefCell::new(Vec::new());
+        // Lab is in plane 0 between passes (each bilateral iteration goes 0 → 1 → 0); a pass
+        // reads plane `read` and writes the other.
+        let pass = |enc: &mut wgpu::CommandEncoder, stage: Stage, read: usize, axis: u32, radius: i32| {
+            let k = stages.borrow().len() as u32;
+            stages.borrow_mut().push(stage.entry());
+            let ubuf =
+                compute::uniform_buffer(gpu, "lightwarp.stylize.quantize.params", &base.at(axis, radius));
             let write = 1 - read;
             let group = bind(
                 gpu,
@@ -852,50 +791,56 @@ impl QuantizePass {
                     self.lut.as_entire_binding(),
                 ],
             );
-            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("lightwarp.stylize.quantize"),
-                timestamp_writes: timer.map(|t| t.compute(k)),
-            });
-            cp.set_pipeline(pipe);
-            cp.set_bind_group(0, &group, &[]);
-            cp.dispatch_workgroups(groups.0, groups.1, 1);
+            let pipeline = &self.pipelines[stage as usize];
+            let stamps = timer.map(|t| t.compute(k));
+            compute::dispatch(enc, "lightwarp.stylize.quantize", (pipeline, &group), groups, stamps);
         };
-        // to_lab writes plane 0 (it reads plane 1, unused).
-        pass(&mut enc, &self.to_lab, 1, 0, 0);
-        let dog = |enc: &mut wgpu::CommandEncoder, cur: usize| {
+        pass(&mut enc, Stage::ToLab, 1, 0, 0);
+        let blur = |enc: &mut wgpu::CommandEncoder| {
             if let Some(d) = &p.dog {
-                pass(enc, &self.blur, cur, 0, dog_radius(d));
+                pass(enc, Stage::Blur, 0, 0, dog_radius(d));
             }
         };
-        let edge_at = p.bilateral.map_or(0, |b| b.edge_iterations);
-        if let Some(bl) = &p.bilateral {
-            let r = bilateral_radius(bl);
-            for it in 0..bl.iterations {
-                if it == edge_at {
-                    dog(&mut enc, cur); // the DoG sees the picture after `edge_iterations`
-                }
-                pass(&mut enc, &self.bilateral, cur, 0, r);
-                pass(&mut enc, &self.bilateral, 1 - cur, 1, r);
+        // The DoG sees the picture after `edge_iterations` bilateral iterations.
+        let (iterations, edge_at) = p.bilateral.map_or((0, 0), |b| (b.iterations, b.edge_iterations));
+        let radius = p.bilateral.as_ref().map_or(0, bilateral_radius);
+        for it in 0..iterations {
+            if it == edge_at {
+                blur(&mut enc);
             }
+            pass(&mut enc, Stage::Bilateral, 0, 0, radius);
+            pass(&mut enc, Stage::Bilateral, 1, 1, radius);
         }
-        if p.bilateral.is_none_or(|b| edge_at >= b.iterations) {
-            dog(&mut enc, cur);
+        if edge_at >= iterations {
+            blur(&mut enc);
         }
-        pass(&mut enc, &self.combine, cur, 1, 0);
+        pass(&mut enc, Stage::Combine, 0, 1, 0);
         gpu.queue.submit([enc.finish()]);
         let bytes = readback::read_buffer(gpu, &bufs.output)?;
         let img = image::RgbaImage::from_raw(w, h, bytes)
             .ok_or_else(|| Error::Gpu("quantize: short readback".into()))?;
-        Ok((img, names.into_inner()))
+        Ok((img, stages.into_inner()))
     }
 }
 
-/// The pass name of one of the pipelines, for timings.
-fn pipe_name(pipe: &wgpu::ComputePipeline, q: &QuantizePass) -> &'static str {
-    match pipe {
-        p if p == &q.to_lab => "to_lab",
-        p if p == &q.bilateral => "bilateral",
-        p if p == &q.blur => "blur",
-        _ => "combine",
+/// The entry points of quantize.wgsl.
+#[derive(Clone, Copy)]
+enum Stage {
+    ToLab,
+    Bilateral,
+    Blur,
+    Combine,
+}
+
+impl Stage {
+    const ALL: [Stage; 4] = [Stage::ToLab, Stage::Bilateral, Stage::Blur, Stage::Combine];
+
+    fn entry(self) -> &'static str {
+        match self {
+            Stage::ToLab => "to_lab",
+            Stage::Bilateral => "bilateral",
+            Stage::Blur => "blur",
+            Stage::Combine => "combine",
+        }
     }
 }

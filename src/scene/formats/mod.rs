@@ -9,6 +9,9 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 
+/// File colours are picture colours (sRGB); meshes carry linear ones.
+pub(crate) use crate::view::curvature::srgb_to_linear;
+
 use crate::error::{Error, Result};
 use crate::scene::Mesh;
 use std::path::Path;
@@ -104,15 +107,6 @@ pub fn parse(bytes: &[u8], format: Format, path: &Path) -> Result<Mesh> {
         Format::Ply => ply::parse(bytes, path),
         Format::Off => off::parse(bytes, path),
         Format::Gltf => gltf::parse(bytes, path),
-    }
-}
-
-/// sRGB-encoded colour channel to linear (OBJ, PLY and OFF colours are picture colours).
-pub fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
     }
 }
 
