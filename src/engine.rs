@@ -37,7 +37,38 @@ pub struct Engine {
     pub quantize: QuantizePass,
     /// The last mesh prepared, so a turntable or a batch of styles loads, subdivides and
     /// uploads a model once.
-    mesh_cache: Mutex<Option<(String, Arc<PreparedMesh>)>>,
+    mesh_cache: LastMade<PreparedMesh>,
+    /// The last environment prepared (loaded, exposed, median-cut, uploaded: 12–35 ms).
+    env_cache: LastMade<PreparedEnv>,
+}
+
+/// An environment ready to shade with, and the warnings its loading gave.
+pub struct PreparedEnv {
+    /// The uploaded map and its lights.
+    pub env: crate::shading::shade::GpuEnv,
+    /// Warnings for the user (clamped texels).
+    pub warnings: Vec<String>,
+}
+
+/// The value made last and its key: made again only when the key changes.
+struct LastMade<T>(Mutex<Option<(String, Arc<T>)>>);
+
+impl<T> LastMade<T> {
+    fn new() -> Self {
+        LastMade(Mutex::new(None))
+    }
+
+    fn get(&self, key: String, make: impl FnOnce() -> Result<T>) -> Result<Arc<T>> {
+        let mut cache = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((k, m)) = cache.as_ref() {
+            if *k == key {
+                return Ok(m.clone());
+            }
+        }
+        let m = Arc::new(make()?);
+        *cache = Some((key, m.clone()));
+        Ok(m)
+    }
 }
 
 /// A model ready to view: uploaded to the GPU, with the points framing uses.
@@ -61,7 +92,16 @@ impl Engine {
         let shading = ShadingPass::new(&gpu);
         let contrast = ContrastPass::new(&gpu);
         let quantize = QuantizePass::new(&gpu);
-        Engine { gpu, gbuffer, analysis, shading, contrast, quantize, mesh_cache: Mutex::new(None) }
+        Engine {
+            gpu,
+            gbuffer,
+            analysis,
+            shading,
+            contrast,
+            quantize,
+            mesh_cache: LastMade::new(),
+            env_cache: LastMade::new(),
+        }
     }
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.
@@ -108,15 +148,16 @@ impl Engine {
         key: String,
         make: impl FnOnce() -> Result<PreparedMesh>,
     ) -> Result<Arc<PreparedMesh>> {
-        let mut cache = self.mesh_cache.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some((k, m)) = cache.as_ref() {
-            if *k == key {
-                return Ok(m.clone());
-            }
-        }
-        let m = Arc::new(make()?);
-        *cache = Some((key, m.clone()));
-        Ok(m)
+        self.mesh_cache.get(key, make)
+    }
+
+    /// The prepared environment for `key`, made by `make` unless it is the one made last.
+    pub fn prepared_env(
+        &self,
+        key: String,
+        make: impl FnOnce() -> Result<PreparedEnv>,
+    ) -> Result<Arc<PreparedEnv>> {
+        self.env_cache.get(key, make)
     }
 
     /// Uploads a mesh for rendering; `color` overrides its base colour.

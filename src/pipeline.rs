@@ -2,7 +2,7 @@
 //! view → export.
 
 use crate::analysis::{cpu, AnalysisParams, Descriptor, GpuDescriptor};
-use crate::engine::{Engine, PreparedMesh};
+use crate::engine::{Engine, PreparedEnv, PreparedMesh};
 use crate::error::{Error, Result};
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
@@ -178,6 +178,11 @@ pub fn load_mesh(path: &Path) -> Result<Mesh> {
     Mesh::load(path)
 }
 
+/// A file's size and modification time: part of a cache key, so an edited file is reloaded.
+fn file_stamp(path: &Path) -> Option<(u64, Option<std::time::SystemTime>)> {
+    std::fs::metadata(path).ok().map(|m| (m.len(), m.modified().ok()))
+}
+
 fn extension(path: &Path) -> String {
     path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
 }
@@ -271,8 +276,7 @@ impl ViewSpec {
             return Ok(Subject::Image(image));
         }
         // The file's identity and everything that shapes the uploaded mesh.
-        let stamp =
-            self.model.as_ref().map(|p| std::fs::metadata(p).ok().map(|m| (m.len(), m.modified().ok())));
+        let stamp = self.model.as_deref().map(file_stamp);
         let key = format!("{:?} {stamp:?} {:?} {:?} {color:?}", self.model, self.normals, self.subdivide);
         Ok(Subject::Mesh(engine.prepared_mesh(key, || self.load_prepared(engine, color))?))
     }
@@ -457,11 +461,11 @@ impl RenderJob {
 pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
     let v = &job.view.sized()?;
     job.check()?;
-    let env_file: Vec<&Path> = match &job.env {
-        EnvSource::File(p) => vec![p.as_path()],
-        _ => vec![],
+    let env_path = match &job.env {
+        EnvSource::File(p) => Some(p.as_path()),
+        _ => None,
     };
-    v.check(engine, &[(job.output.as_path(), "png|svg|exr")], &env_file)?;
+    v.check(engine, &[(job.output.as_path(), "png|svg|exr")], env_path.as_slice())?;
     if job.compare && extension(&job.output) != "png" {
         return Err(Error::input(&job.output, "--compare writes a PNG"));
     }
@@ -471,9 +475,16 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
             "an EXR holds linear radiance: --quantize and --lines need a PNG or SVG",
         ));
     }
-    let (env, warnings) = load_env(&job.env, job.exposure)?;
-    let lights = env.median_cut(job.lights);
-    let gpu_env = GpuEnv::upload(&engine.gpu, &env, &lights);
+    let key = format!("{:?} {:?} {} {}", job.env, env_path.map(file_stamp), job.exposure, job.lights);
+    let prepared_env = engine.prepared_env(key, || {
+        let t = std::time::Instant::now();
+        let (env, warnings) = load_env(&job.env, job.exposure)?;
+        let lights = env.median_cut(job.lights);
+        let env = GpuEnv::upload(&engine.gpu, &env, &lights);
+        log::info!("environment: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        Ok(PreparedEnv { env, warnings })
+    })?;
+    let (gpu_env, warnings) = (&prepared_env.env, prepared_env.warnings.clone());
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let a = v.analyse(engine, &subject, k)?;
@@ -485,7 +496,7 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
             &a.camera,
             env_from_world(v.camera.up_axis, job.env_rotate),
         );
-        let radiance = engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, &gpu_env, &params, None)?;
+        let radiance = engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, gpu_env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
         }
