@@ -128,10 +128,10 @@ struct Builder {
     mesh: Mesh,
     normals: Vec<Vec3>,
     colors: Vec<Vec3>,
-    all_normals: bool,
+    /// Some primitive came without normals (then all are computed).
+    missing_normals: bool,
     any_color: bool,
     skipped: usize,
-    started: bool,
 }
 
 impl Builder {
@@ -187,8 +187,7 @@ impl Builder {
             let f = f.map(|i| base + i);
             self.mesh.faces.push(if flip { [f[0], f[2], f[1]] } else { f });
         }
-        self.all_normals = (self.all_normals || !self.started) && normals.is_some();
-        self.started = true;
+        self.missing_normals |= normals.is_none();
         self.normals.extend(normals.unwrap_or_else(|| vec![Vec3::ZERO; count]));
         self.any_color |= colors.is_some() || has_material;
         let uniform = if has_material { factor } else { Vec3::NAN };
@@ -198,7 +197,7 @@ impl Builder {
     }
 
     fn finish(mut self) -> Mesh {
-        if self.all_normals {
+        if !self.missing_normals && !self.mesh.positions.is_empty() {
             self.mesh.normals = Some(self.normals);
         }
         if self.any_color {
