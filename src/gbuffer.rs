@@ -175,8 +175,10 @@ impl GpuMesh {
     pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode, color: Option<glam::Vec3>) -> Result<Self> {
         let corner_n = normals::corner_normals(mesh, mode);
         let fallback = color.unwrap_or(glam::Vec3::from(DEFAULT_ALBEDO));
-        let color_of = |i: usize| match (color, &mesh.colors) {
-            (None, Some(c)) if c[i].is_finite() => c[i],
+        let corner_c: Option<Vec<glam::Vec3>> =
+            if color.is_some() { None } else { mesh.colors.as_ref().map(|c| c.iter().flatten().copied().collect()) };
+        let color_of = |c: usize| match &corner_c {
+            Some(cc) if cc[c].is_finite() => cc[c],
             _ => fallback,
         };
         let vertices: Vec<Vertex> = mesh
@@ -184,10 +186,11 @@ impl GpuMesh {
             .iter()
             .flatten()
             .zip(&corner_n)
-            .map(|(&i, n)| Vertex {
+            .enumerate()
+            .map(|(c, (&i, n))| Vertex {
                 position: mesh.positions[i as usize].to_array(),
                 normal: n.to_array(),
-                color: color_of(i as usize).to_array(),
+                color: color_of(c).to_array(),
             })
             .collect();
         let bytes = (vertices.len() * std::mem::size_of::<Vertex>()) as u64;

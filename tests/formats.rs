@@ -72,20 +72,23 @@ fn every_format_gives_the_obj_gbuffer() {
 fn ply_normals_and_colours_are_read() {
     let m = Mesh::load(&data("formats/bunny_normals_colors.ply")).unwrap();
     let n = m.normals.as_ref().expect("normals");
-    assert!(n.iter().all(|v| (v.length() - 1.0).abs() < 1e-4), "unit normals");
+    assert!(n.iter().flatten().all(|v| (v.length() - 1.0).abs() < 1e-4), "unit normals");
     // The writer coloured each vertex by its place in the bounding box, in 8-bit sRGB.
     let (lo, hi) =
         m.positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
     let c = m.colors.as_ref().expect("colours");
-    for (p, c) in m.positions.iter().zip(c) {
-        let srgb = c.map(|v| if v <= 0.0031308 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 });
-        let want = (*p - lo) / (hi - lo);
-        assert!((srgb - want).abs().max_element() < 0.6 / 255.0 + 1e-5, "{p}: colour {srgb} for {want}");
+    for (f, c) in m.faces.iter().zip(c) {
+        for (&i, c) in f.iter().zip(c) {
+            let p = m.positions[i as usize];
+            let srgb = c.map(|v| if v <= 0.0031308 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 });
+            let want = (p - lo) / (hi - lo);
+            assert!((srgb - want).abs().max_element() < 0.6 / 255.0 + 1e-5, "{p}: colour {srgb} for {want}");
+        }
     }
     // Normals face outwards: along the face normals of their faces, on average.
-    let agree = m.faces.iter().filter(|f| {
+    let agree = m.faces.iter().zip(n).filter(|(f, n)| {
         let fnorm = lightwarp::scene::mesh::face_normal(&m.positions, f);
-        f.iter().map(|&i| n[i as usize]).sum::<Vec3>().dot(fnorm) > 0.0
+        n.iter().sum::<Vec3>().dot(fnorm) > 0.0
     });
     assert!(agree.count() as f32 > 0.95 * m.faces.len() as f32);
 }
@@ -114,10 +117,12 @@ fn gltf_nodes_are_placed_by_their_transforms_and_coloured_by_their_material() {
     let colors = m.colors.as_ref().expect("the base colour factor is read");
     let factor = Vec3::new(0.901_960_8, 0.2, 0.098_039_2);
     let first_is_left = left == n;
+    let nf = obj.faces.len();
     let (red, plain) =
-        if first_is_left { (&colors[..n], &colors[n..]) } else { (&colors[n..], &colors[..n]) };
-    assert!(red.iter().all(|c| (*c - factor).abs().max_element() < 1e-6), "glTF factors are linear");
-    assert!(plain.iter().all(|c| c.is_nan()), "no material: the default colour");
+        if first_is_left { (&colors[..nf], &colors[nf..]) } else { (&colors[nf..], &colors[..nf]) };
+    let red_ok = red.iter().flatten().all(|c| (*c - factor).abs().max_element() < 1e-6);
+    assert!(red_ok, "glTF factors are linear");
+    assert!(plain.iter().flatten().all(|c| c.is_nan()), "no material: the default colour");
 }
 
 /// A copy of `name` cut to `keep` bytes (or changed by `edit`), as `file_name` in `dir`.
@@ -216,7 +221,7 @@ property list uchar uint vertex_indices\nelement edge 1\nproperty int a\npropert
     let m = Mesh::load(&p).unwrap();
     assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3]]);
     assert_eq!(m.positions[2], Vec3::new(1.0, 1.0, 0.0));
-    assert_eq!(m.colors.unwrap()[0], Vec3::new(1.0, 0.0, 1.0));
+    assert_eq!(m.colors.unwrap()[0][0], Vec3::new(1.0, 0.0, 1.0));
     // COFF with 0-255 colours and alpha, header counts on the magic line, comments.
     let off = dir.path().join("quad.off");
     std::fs::write(
@@ -226,7 +231,7 @@ property list uchar uint vertex_indices\nelement edge 1\nproperty int a\npropert
     .unwrap();
     let m = Mesh::load(&off).unwrap();
     assert_eq!(m.faces.len(), 2);
-    assert_eq!(m.colors.unwrap()[3], Vec3::new(1.0, 0.0, 0.0));
+    assert!(m.colors.unwrap().iter().flatten().all(|c| *c == Vec3::new(1.0, 0.0, 0.0)));
 }
 
 #[test]

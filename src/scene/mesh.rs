@@ -1,20 +1,134 @@
 //! Triangle meshes: what every loader in [`super::formats`] produces.
+//!
+//! Files split a vertex wherever one of its attributes changes (a flat-shaded cube has 24
+//! vertices, a glTF splits at every UV seam), which would make each face its own patch for
+//! subdivision and normals. So a file is read as an [`IndexedMesh`] (attributes per file
+//! vertex) and [`IndexedMesh::into_mesh`] welds it: one vertex per position for
+//! connectivity, the attributes kept per face corner, and the edges across which the file's
+//! normals jump recorded as creases.
 
 use crate::error::{Error, Result};
 use glam::Vec3;
+use std::collections::HashMap;
 use std::path::Path;
 
-/// An indexed triangle mesh. Positions are in model units; faces index into `positions`.
+/// Vertices closer than this fraction of the bounding box's diagonal are one vertex. Far
+/// below a pixel at any export size (1e-5 of a 16384-pixel frame is 0.16 px) and far above
+/// f32 rounding of the same point written twice or moved by the same node transform.
+pub const WELD_TOLERANCE: f32 = 1e-5;
+
+/// File normals of two faces at a shared vertex that differ by more than this angle
+/// (degrees) mark the edge between them as a crease: the file drew it sharp.
+pub const NORMAL_SPLIT_ANGLE: f32 = 1.0;
+
+/// A welded triangle mesh: `positions` holds each point once, so faces that touch share
+/// indices; per-corner attributes keep whatever the file split.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
-    /// Vertex positions.
+    /// Vertex positions, one per distinct point.
     pub positions: Vec<Vec3>,
     /// Triangles, counter-clockwise when seen from outside.
     pub faces: Vec<[u32; 3]>,
-    /// Optional per-vertex normals from the file (same indexing as `positions`).
+    /// Optional file normals, one per face corner (parallel to `faces`).
+    pub normals: Option<Vec<[Vec3; 3]>>,
+    /// Optional linear RGB base colours per face corner (parallel to `faces`); NaN where a
+    /// part has no colour.
+    pub colors: Option<Vec<[Vec3; 3]>>,
+    /// Edges that are sharp whatever their angle (sorted `(low, high)` vertex pairs): where
+    /// the file's normals jump, and the children of sharp edges after subdivision.
+    pub creases: Vec<(u32, u32)>,
+}
+
+/// A mesh as files store it: attributes per vertex, vertices split wherever an attribute
+/// changes. Loaders fill it; [`IndexedMesh::into_mesh`] checks and welds it.
+#[derive(Clone, Debug, Default)]
+pub struct IndexedMesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles indexing `positions`.
+    pub faces: Vec<[u32; 3]>,
+    /// Optional per-vertex normals.
     pub normals: Option<Vec<Vec3>>,
-    /// Optional per-vertex linear RGB base colours (OBJ vertex colours, or MTL Kd).
+    /// Optional per-vertex linear RGB colours (NaN: no colour).
     pub colors: Option<Vec<Vec3>>,
+}
+
+impl IndexedMesh {
+    /// Checks what the renderer relies on (finite coordinates, in-range indices, at least one
+    /// face with an area; degenerate faces are dropped, unusable normals recomputed), welds
+    /// coincident vertices and numbers them in the order faces first use them, so the same
+    /// surface saved in any format becomes the same mesh and renders to the same bits.
+    pub fn into_mesh(self, path: &Path) -> Result<Mesh> {
+        self.check(path)?;
+        let corners = |attr: &Option<Vec<Vec3>>| {
+            attr.as_ref().map(|a| self.faces.iter().map(|f| f.map(|i| a[i as usize])).collect())
+        };
+        let normals: Option<Vec<[Vec3; 3]>> =
+            corners(&self.normals).filter(|n: &Vec<[Vec3; 3]>| n.iter().flatten().all(|v| usable_normal(*v)));
+        let colors = corners(&self.colors).map(|c: Vec<[Vec3; 3]>| {
+            // Parts without a colour (NaN) stay NaN; out-of-range values are clamped.
+            c.into_iter().map(|f| f.map(|c| if c.is_finite() { c.clamp(Vec3::ZERO, Vec3::ONE) } else { c })).collect()
+        });
+        let weld = weld_map(&self.positions);
+        let faces: Vec<[u32; 3]> = self.faces.iter().map(|f| f.map(|i| weld[i as usize])).collect();
+        let mut mesh = Mesh { positions: self.positions, faces, normals, colors, creases: Vec::new() };
+        mesh.drop_degenerate_faces();
+        if mesh.faces.is_empty() {
+            return Err(Error::input(path, "every face is degenerate (zero area)"));
+        }
+        mesh.renumber_by_first_use();
+        mesh.creases = mesh.normal_creases();
+        Ok(mesh)
+    }
+
+    fn check(&self, path: &Path) -> Result<()> {
+        if self.faces.is_empty() {
+            return Err(Error::input(path, "the mesh has no faces"));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::input(path, format!("vertex {} has a NaN or infinite coordinate", i + 1)));
+        }
+        let n = self.positions.len() as u32;
+        if let Some(f) = self.faces.iter().find(|f| f.iter().any(|&i| i >= n)) {
+            return Err(Error::input(
+                path,
+                format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn usable_normal(n: Vec3) -> bool {
+    n.is_finite() && n.length_squared() > 0.0
+}
+
+/// For every vertex, the first earlier vertex within the weld tolerance (or itself). Points
+/// are hashed into cells of the tolerance's size; a match may lie in a neighbouring cell.
+fn weld_map(positions: &[Vec3]) -> Vec<u32> {
+    let (lo, hi) = positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
+    let tol = WELD_TOLERANCE * (hi - lo).length();
+    if !(tol > 0.0) {
+        return (0..positions.len() as u32).collect();
+    }
+    let cell = |p: Vec3| ((p - lo) / tol).floor().as_ivec3();
+    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::with_capacity(positions.len());
+    let mut map = Vec::with_capacity(positions.len());
+    for (i, p) in positions.iter().enumerate() {
+        let c = cell(*p);
+        let near = (0..27).map(|k| c + glam::IVec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1));
+        let found = near
+            .filter_map(|k| grid.get(&k))
+            .flatten()
+            .copied()
+            .filter(|&j| positions[j as usize].distance(*p) <= tol)
+            .min();
+        map.push(found.unwrap_or_else(|| {
+            grid.entry(c).or_default().push(i as u32);
+            i as u32
+        }));
+    }
+    map
 }
 
 impl Mesh {
@@ -29,43 +143,19 @@ impl Mesh {
         super::formats::obj::parse(bytes, path)
     }
 
-    /// Checks what the renderer relies on: finite coordinates, in-range indices and at
-    /// least one face with a non-zero area. Degenerate faces are dropped.
-    pub fn validate(&mut self, path: &Path) -> Result<()> {
-        if self.faces.is_empty() {
-            return Err(Error::input(path, "the mesh has no faces"));
+    /// Drops faces that welding collapsed or that have no area, with their attributes.
+    fn drop_degenerate_faces(&mut self) {
+        let keep: Vec<bool> = self.faces.iter().map(|f| face_normal(&self.positions, f).length_squared() > 0.0).collect();
+        let mut k = keep.iter();
+        self.faces.retain(|_| *k.next().expect("one flag a face"));
+        for attr in [&mut self.normals, &mut self.colors].into_iter().flatten() {
+            let mut k = keep.iter();
+            attr.retain(|_| *k.next().expect("one flag a face"));
         }
-        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
-            return Err(Error::input(path, format!("vertex {} has a NaN or infinite coordinate", i + 1)));
-        }
-        let n = self.positions.len() as u32;
-        if let Some(f) = self.faces.iter().find(|f| f.iter().any(|&i| i >= n)) {
-            return Err(Error::input(
-                path,
-                format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1),
-            ));
-        }
-        let positions = &self.positions;
-        self.faces.retain(|f| face_normal(positions, f).length_squared() > 0.0);
-        if self.faces.is_empty() {
-            return Err(Error::input(path, "every face is degenerate (zero area)"));
-        }
-        if let Some(c) = &mut self.colors {
-            // Parts without a colour (NaN) and out-of-range values: clamp; see GpuMesh.
-            c.iter_mut().filter(|c| c.is_finite()).for_each(|c| *c = c.clamp(Vec3::ZERO, Vec3::ONE));
-        }
-        if let Some(nrm) = &self.normals {
-            if nrm.iter().any(|v| !v.is_finite() || v.length_squared() == 0.0) {
-                self.normals = None; // unusable file normals: recompute them
-            }
-        }
-        self.renumber_by_first_use();
-        Ok(())
     }
 
-    /// Puts vertices in the order faces first use them and drops unused ones, so that the
-    /// same surface saved in any format (OBJ readers already work this way) becomes the same
-    /// mesh, and renders to the same bits.
+    /// Puts vertices in the order faces first use them and drops unused ones (OBJ readers
+    /// already work this way, so every format ends in the same numbering).
     fn renumber_by_first_use(&mut self) {
         let mut new_index = vec![u32::MAX; self.positions.len()];
         let mut order = Vec::with_capacity(self.positions.len());
@@ -76,10 +166,44 @@ impl Mesh {
             }
             *i = new_index[*i as usize];
         }
-        let pick = |v: &[Vec3]| order.iter().map(|&i| v[i]).collect::<Vec<_>>();
-        self.normals = self.normals.as_deref().map(pick);
-        self.colors = self.colors.as_deref().map(pick);
-        self.positions = pick(&self.positions);
+        self.positions = order.iter().map(|&i| self.positions[i]).collect();
+    }
+
+    /// Edges across which the file's normals differ at either end: creases the file drew.
+    fn normal_creases(&self) -> Vec<(u32, u32)> {
+        let Some(normals) = &self.normals else { return Vec::new() };
+        let cos_limit = NORMAL_SPLIT_ANGLE.to_radians().cos();
+        let same = |a: Vec3, b: Vec3| a.normalize().dot(b.normalize()) >= cos_limit;
+        let mut creases: Vec<(u32, u32)> = self
+            .edges()
+            .into_iter()
+            .filter(|(_, faces)| faces.len() == 2)
+            .filter(|((a, b), faces)| {
+                let at = |v: u32, s: &EdgeSide| normals[s.face as usize][s.corner_of(v, &self.faces)];
+                ![*a, *b].iter().all(|&v| same(at(v, &faces[0]), at(v, &faces[1])))
+            })
+            .map(|(e, _)| e)
+            .collect();
+        creases.sort_unstable();
+        creases
+    }
+
+    /// Every edge as a sorted `(low, high)` vertex pair with the faces that share it, in face
+    /// order.
+    pub fn edges(&self) -> HashMap<(u32, u32), Vec<EdgeSide>> {
+        let mut edges: HashMap<(u32, u32), Vec<EdgeSide>> = HashMap::with_capacity(self.faces.len() * 3 / 2);
+        for (fi, f) in self.faces.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                edges.entry((a.min(b), a.max(b))).or_default().push(EdgeSide { face: fi as u32, edge: k as u8 });
+            }
+        }
+        edges
+    }
+
+    /// Whether `(a, b)` (either order) is among the recorded creases.
+    pub fn is_crease(&self, a: u32, b: u32) -> bool {
+        self.creases.binary_search(&(a.min(b), a.max(b))).is_ok()
     }
 
     /// The positions that some face uses (stray vertices do not count for framing).
@@ -92,6 +216,33 @@ impl Mesh {
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.faces.len()
+    }
+}
+
+/// One face's side of an edge: the face, and which of its edges (corner `edge` to corner
+/// `edge + 1`) it is.
+#[derive(Clone, Copy, Debug)]
+pub struct EdgeSide {
+    /// The face index.
+    pub face: u32,
+    /// The edge within the face, from corner `edge` to corner `(edge + 1) % 3`.
+    pub edge: u8,
+}
+
+impl EdgeSide {
+    /// The corner (0..3) of this face at vertex `v`, one of the edge's two ends.
+    pub fn corner_of(&self, v: u32, faces: &[[u32; 3]]) -> usize {
+        let k = self.edge as usize;
+        if faces[self.face as usize][k] == v {
+            k
+        } else {
+            (k + 1) % 3
+        }
+    }
+
+    /// The vertex of the face opposite the edge.
+    pub fn opposite(&self, faces: &[[u32; 3]]) -> u32 {
+        faces[self.face as usize][(self.edge as usize + 2) % 3]
     }
 }
 

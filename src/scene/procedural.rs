@@ -1,6 +1,7 @@
 //! Procedural meshes: the built-in default model and analytic test surfaces.
 
-use super::mesh::Mesh;
+use super::mesh::{IndexedMesh, Mesh};
+use std::path::Path;
 use glam::{Vec2, Vec3};
 use std::collections::HashMap;
 
@@ -97,7 +98,7 @@ fn orient_outwards(mesh: &mut Mesh) {
 /// A grid of `nu` x `nv` quads from a parametrisation of [0, 1]² that returns each vertex's
 /// position and exact normal.
 pub fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
-    let mut mesh = Mesh::default();
+    let mut mesh = IndexedMesh::default();
     let mut normals = Vec::new();
     for j in 0..=nv {
         for i in 0..=nu {
@@ -115,7 +116,7 @@ pub fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
         }
     }
     mesh.normals = Some(normals);
-    mesh
+    mesh.into_mesh(Path::new("procedural grid")).expect("a grid of at least one quad has faces")
 }
 
 /// A height field `z = height(x, y)` over `[-half, half]²` with `n` quads a side and
@@ -135,7 +136,7 @@ pub fn height_field(
 
 /// A UV sphere of radius `r` at `center` with exact normals (for silhouette tests).
 pub fn uv_sphere(center: Vec3, r: f32, rings: u32, segments: u32) -> Mesh {
-    let mut mesh = Mesh::default();
+    let mut mesh = IndexedMesh::default();
     let mut normals = Vec::new();
     for i in 0..=rings {
         let th = std::f32::consts::PI * i as f32 / rings as f32;
@@ -155,9 +156,6 @@ pub fn uv_sphere(center: Vec3, r: f32, rings: u32, segments: u32) -> Mesh {
         }
     }
     mesh.normals = Some(normals);
-    mesh.faces.retain(|f| {
-        let [a, b, c] = f.map(|i| mesh.positions[i as usize]);
-        (b - a).cross(c - a).length_squared() > 0.0
-    });
-    mesh
+    // Welding closes the seam and the poles; their collapsed triangles are dropped.
+    mesh.into_mesh(Path::new("procedural sphere")).expect("a sphere of at least two rings has faces")
 }

@@ -1,11 +1,15 @@
 //! Loop subdivision with sharp creases: coarse meshes become smooth limit surfaces, so the
 //! descriptor shows the shape rather than the triangles (Section 7 of the paper names this
-//! limitation; subdividing is its suggested fix). Edges whose dihedral angle exceeds the
-//! crease angle, boundary edges and non-manifold edges stay sharp (Hoppe et al. 1994 rules).
+//! limitation; subdividing is its suggested fix). The rules of Hoppe et al. 1994 keep what a
+//! designer drew: edges whose dihedral angle exceeds the crease angle, edges the file's
+//! normals mark as creases, boundary and non-manifold edges stay sharp (their new vertices
+//! are midpoints, and a vertex on two of them moves only along them); a vertex where sharp
+//! edges turn by more than the crease angle, or where three or more meet, is a corner and
+//! stays put. So a cube stays a cube, an open square keeps its corners, and a flat-faced
+//! model's outline does not move.
 
 use super::mesh::{face_normal, Mesh};
 use glam::Vec3;
-use std::collections::HashMap;
 
 /// How much to subdivide.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,98 +35,111 @@ impl Subdivide {
     }
 }
 
-#[derive(Clone, Copy)]
+/// One edge of the mesh being subdivided.
 struct Edge {
-    faces: u32,
-    /// Vertices opposite the edge in its first two faces.
-    opposite: [u32; 2],
-    first_face: u32,
+    key: (u32, u32),
+    /// Vertices opposite the edge, when exactly two faces share it.
+    opposite: Option<[u32; 2]>,
     sharp: bool,
-    new_vertex: u32,
+}
+
+/// The edges of `mesh` in sorted order (deterministic sums), each marked sharp when it is a
+/// boundary, non-manifold, a recorded crease or bent by more than `crease_angle` degrees.
+fn classify_edges(mesh: &Mesh, crease_angle: f32) -> Vec<Edge> {
+    let unit: Vec<Vec3> = mesh.faces.iter().map(|f| face_normal(&mesh.positions, f).normalize_or_zero()).collect();
+    let cos_limit = crease_angle.to_radians().cos();
+    let mut edges: Vec<Edge> = mesh
+        .edges()
+        .into_iter()
+        .map(|(key, sides)| {
+            let opposite = (sides.len() == 2).then(|| [0, 1].map(|s| sides[s].opposite(&mesh.faces)));
+            let bent = sides.len() == 2
+                && unit[sides[0].face as usize].dot(unit[sides[1].face as usize]) < cos_limit;
+            Edge { key, opposite, sharp: opposite.is_none() || bent || mesh.is_crease(key.0, key.1) }
+        })
+        .collect();
+    edges.sort_unstable_by_key(|e| e.key);
+    edges
+}
+
+/// Where an old vertex moves: the smooth rule inside, the crease rule along two sharp edges
+/// that continue each other, nowhere at a corner.
+fn even_vertex(mesh: &Mesh, v: usize, ring: &[u32], sharp: &[u32], cos_corner: f32) -> Vec3 {
+    let p = mesh.positions[v];
+    let at = |u: u32| mesh.positions[u as usize];
+    match sharp.len() {
+        0 | 1 if !ring.is_empty() => {
+            let n = ring.len() as f32;
+            let beta = if ring.len() == 3 { 3.0 / 16.0 } else { 3.0 / (8.0 * n) };
+            let sum: Vec3 = ring.iter().map(|&u| at(u)).sum();
+            p * (1.0 - n * beta) + sum * beta
+        }
+        2 => {
+            let (a, b) = (at(sharp[0]), at(sharp[1]));
+            // The turn between the incoming and the outgoing edge.
+            let turn = (p - a).normalize_or_zero().dot((b - p).normalize_or_zero());
+            if turn < cos_corner {
+                p
+            } else {
+                p * 0.75 + (a + b) * 0.125
+            }
+        }
+        _ => p, // three or more sharp edges, or an isolated vertex
+    }
 }
 
 /// One level of Loop subdivision; edges sharper than `crease_angle` (degrees) stay creases.
 pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     let nv = mesh.positions.len();
-    let normals: Vec<Vec3> =
-        mesh.faces.iter().map(|f| face_normal(&mesh.positions, f).normalize_or_zero()).collect();
-    let mut edges: HashMap<(u32, u32), Edge> = HashMap::with_capacity(mesh.faces.len() * 3 / 2);
-    for (fi, f) in mesh.faces.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b, c) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
-            let e = edges.entry((a.min(b), a.max(b))).or_insert(Edge {
-                faces: 0,
-                opposite: [c, c],
-                first_face: fi as u32,
-                sharp: false,
-                new_vertex: 0,
-            });
-            if e.faces == 1 {
-                e.opposite[1] = c;
-                let cos = normals[e.first_face as usize].dot(normals[fi]);
-                e.sharp = cos < crease_angle.to_radians().cos();
-            }
-            e.faces += 1;
-        }
-    }
+    let edges = classify_edges(mesh, crease_angle);
     let mut positions = mesh.positions.clone();
-    let mut colors = mesh.colors.clone();
-    // Odd (edge) vertices.
-    let mut keys: Vec<(u32, u32)> = edges.keys().copied().collect();
-    keys.sort_unstable(); // deterministic vertex order
-    for key in &keys {
-        let e = edges.get_mut(key).expect("key from the map");
-        e.sharp |= e.faces != 2;
-        let (a, b) = (mesh.positions[key.0 as usize], mesh.positions[key.1 as usize]);
-        let p = if e.sharp {
-            (a + b) * 0.5
-        } else {
-            let (c, d) = (mesh.positions[e.opposite[0] as usize], mesh.positions[e.opposite[1] as usize]);
-            (a + b) * 0.375 + (c + d) * 0.125
-        };
-        e.new_vertex = positions.len() as u32;
-        positions.push(p);
-        if let Some(c) = &mut colors {
-            let m = (c[key.0 as usize] + c[key.1 as usize]) * 0.5;
-            c.push(m);
-        }
-    }
-    // Even (old) vertices.
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    let mut crease: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    // Sorted keys, not the map's random order: the sums below must not depend on it.
-    for &(a, b) in &keys {
-        let e = &edges[&(a, b)];
+    let mut sharp: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    let mut creases = Vec::new();
+    // Odd (edge) vertices, numbered after the old ones in edge order.
+    for (k, e) in edges.iter().enumerate() {
+        let (a, b) = e.key;
+        let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+        positions.push(match e.opposite {
+            Some([c, d]) if !e.sharp => {
+                (pa + pb) * 0.375 + (mesh.positions[c as usize] + mesh.positions[d as usize]) * 0.125
+            }
+            _ => (pa + pb) * 0.5,
+        });
         ring[a as usize].push(b);
         ring[b as usize].push(a);
         if e.sharp {
-            crease[a as usize].push(b);
-            crease[b as usize].push(a);
+            sharp[a as usize].push(b);
+            sharp[b as usize].push(a);
+            let m = (nv + k) as u32;
+            creases.extend([(a, m), (b, m)]);
         }
     }
+    let cos_corner = crease_angle.to_radians().cos();
     for v in 0..nv {
-        let p = mesh.positions[v];
-        positions[v] = match crease[v].len() {
-            2 => {
-                p * 0.75
-                    + (mesh.positions[crease[v][0] as usize] + mesh.positions[crease[v][1] as usize]) * 0.125
-            }
-            0 | 1 if !ring[v].is_empty() => {
-                let n = ring[v].len() as f32;
-                let beta = if ring[v].len() == 3 { 3.0 / 16.0 } else { 3.0 / (8.0 * n) };
-                let sum: Vec3 = ring[v].iter().map(|&u| mesh.positions[u as usize]).sum();
-                p * (1.0 - n * beta) + sum * beta
-            }
-            _ => p, // a corner (three or more creases) or an isolated vertex stays put
-        };
+        positions[v] = even_vertex(mesh, v, &ring[v], &sharp[v], cos_corner);
     }
-    let mid = |a: u32, b: u32| edges[&(a.min(b), a.max(b))].new_vertex;
+    let mid = |a: u32, b: u32| {
+        let key = (a.min(b), a.max(b));
+        (nv + edges.binary_search_by_key(&key, |e| e.key).expect("every face edge is an edge")) as u32
+    };
     let mut faces = Vec::with_capacity(mesh.faces.len() * 4);
     for &[a, b, c] in &mesh.faces {
         let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
         faces.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
     }
-    Mesh { positions, faces, normals: None, colors }
+    creases.sort_unstable();
+    let colors = mesh.colors.as_ref().map(|c| c.iter().flat_map(|&corners| split_corners(corners)).collect());
+    // Positions moved: the file's normals no longer fit; they are made anew, split at the
+    // creases carried over.
+    Mesh { positions, faces, normals: None, colors, creases }
+}
+
+/// A face's corner values for its four children, interpolated at the edge midpoints (in the
+/// face order of [`loop_once`]).
+fn split_corners([a, b, c]: [Vec3; 3]) -> [[Vec3; 3]; 4] {
+    let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+    [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
 }
 
 /// `levels` rounds of [`loop_once`].

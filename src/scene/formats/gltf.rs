@@ -5,10 +5,12 @@
 //! not read (the descriptor needs only the shape).
 
 use crate::error::{Error, Result};
+use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;
 use base64::Engine as _;
 use glam::{Mat3, Mat4, Vec3};
 use gltf::mesh::Mode;
+use serde_json::{Map, Value};
 use std::path::Path;
 
 /// Parses a .gltf or .glb file; `path` names it in errors and locates side buffers.
@@ -22,7 +24,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
             )));
         }
     }
-    let file = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
+    let file = read_document(bytes, path).map_err(bad)?;
     let buffers = load_buffers(&file, path)?;
     let doc = &file.document;
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
@@ -52,9 +54,132 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     if out.skipped > 0 {
         log::warn!("{}: {} point or line primitives skipped", path.display(), out.skipped);
     }
-    let mut mesh = out.finish();
-    mesh.validate(path)?;
-    Ok(mesh)
+    out.finish().into_mesh(path)
+}
+
+/// Extensions that change what the geometry is: a file that requires one cannot be read
+/// without decoding it.
+const GEOMETRY_EXTENSIONS: [&str; 4] =
+    ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization", "EXT_mesh_gpu_instancing"];
+
+/// The document with what lightwarp does not read taken out first (see [`strip_unused`]),
+/// then checked strictly by the `gltf` crate; what was taken out is said once.
+fn read_document(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, String> {
+    let (json, blob) = if bytes.starts_with(b"glTF") {
+        let glb = gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes.to_vec(), None)
+    };
+    let mut value: Value = serde_json::from_slice(&json).map_err(|e| e.to_string())?;
+    let ignored = strip_unused(&mut value)?;
+    if !ignored.is_empty() {
+        log::warn!("{}: ignored what lightwarp does not use: {}", path.display(), ignored.join(", "));
+    }
+    let root: gltf::json::Root = serde_json::from_value(value).map_err(|e| e.to_string())?;
+    let document = gltf::Document::from_json(root).map_err(|e| e.to_string())?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// Takes out of the JSON every part lightwarp does not read (cameras, animations, skins,
+/// morph targets, textures, images, samplers, vertex attributes other than POSITION, NORMAL
+/// and COLOR_0, material properties other than the base colour factor, extensions and
+/// extras), so that a deviation there (a camera without its `type`, an extension the `gltf`
+/// crate does not know) cannot make the file unreadable. Returns what was taken out. A file
+/// that requires an extension which changes the geometry is refused.
+fn strip_unused(root: &mut Value) -> std::result::Result<Vec<String>, String> {
+    let obj = root.as_object_mut().ok_or("the JSON document is not an object")?;
+    let names = |v: Option<Value>| -> Vec<String> {
+        v.and_then(|v| v.as_array().cloned())
+            .unwrap_or_default()
+            .iter()
+            .filter_map(|s| s.as_str().map(str::to_owned))
+            .collect()
+    };
+    let required = names(obj.remove("extensionsRequired"));
+    if let Some(ext) = required.iter().find(|e| GEOMETRY_EXTENSIONS.contains(&e.as_str())) {
+        return Err(format!("the file requires the extension {ext}, which lightwarp does not decode"));
+    }
+    let mut ignored = Vec::new();
+    let mut used = names(obj.remove("extensionsUsed"));
+    used.extend(required);
+    used.sort();
+    used.dedup();
+    for key in ["cameras", "animations", "skins", "textures", "images", "samplers"] {
+        match obj.remove(key) {
+            Some(Value::Array(a)) if !a.is_empty() => ignored.push(format!("{} {key}", a.len())),
+            _ => {}
+        }
+    }
+    let mut attributes = std::collections::BTreeSet::new();
+    let mut targets = false;
+    for node in array_items(obj.get_mut("nodes")) {
+        node.retain(|k, _| !matches!(k.as_str(), "camera" | "skin" | "weights"));
+    }
+    for mesh in array_items(obj.get_mut("meshes")) {
+        mesh.remove("weights");
+        for prim in array_items(mesh.get_mut("primitives")) {
+            targets |= prim.remove("targets").is_some();
+            if let Some(Value::Object(attrs)) = prim.get_mut("attributes") {
+                attrs.retain(|name, _| {
+                    let keep = matches!(name.as_str(), "POSITION" | "NORMAL" | "COLOR_0");
+                    if !keep {
+                        attributes.insert(name.clone());
+                    }
+                    keep
+                });
+            }
+        }
+    }
+    let mut material_extras = false;
+    for material in array_items(obj.get_mut("materials")) {
+        let factor = material.get("pbrMetallicRoughness").and_then(|p| p.get("baseColorFactor")).cloned();
+        let kept = usize::from(material.contains_key("name")) + usize::from(factor.is_some());
+        material_extras |= material.len() > kept
+            || material.get("pbrMetallicRoughness").and_then(Value::as_object).is_some_and(|p| p.len() > 1);
+        material.retain(|k, _| k == "name");
+        if let Some(f) = factor {
+            material.insert("pbrMetallicRoughness".into(), json_object([("baseColorFactor", f)]));
+        }
+    }
+    remove_everywhere(root, &["extensions", "extras"]);
+    if targets {
+        ignored.push("morph targets".into());
+    }
+    if !attributes.is_empty() {
+        ignored.push(format!("vertex attributes {}", attributes.into_iter().collect::<Vec<_>>().join(" ")));
+    }
+    if material_extras {
+        ignored.push("material properties other than the base colour".into());
+    }
+    if !used.is_empty() {
+        ignored.push(format!("extensions {}", used.join(" ")));
+    }
+    Ok(ignored)
+}
+
+/// The objects in a JSON array (none when `v` is not an array).
+fn array_items(
+    v: Option<&mut Value>,
+) -> impl Iterator<Item = &mut Map<String, Value>> {
+    v.and_then(|v| v.as_array_mut()).into_iter().flatten().filter_map(|v| v.as_object_mut())
+}
+
+/// A JSON object of the given pairs.
+fn json_object<const N: usize>(pairs: [(&str, Value); N]) -> Value {
+    Value::Object(pairs.into_iter().map(|(k, v)| (k.to_owned(), v)).collect())
+}
+
+/// Removes `keys` from every object in the tree.
+fn remove_everywhere(v: &mut Value, keys: &[&str]) {
+    match v {
+        Value::Object(o) => {
+            o.retain(|k, _| !keys.contains(&k.as_str()));
+            o.values_mut().for_each(|v| remove_everywhere(v, keys));
+        }
+        Value::Array(a) => a.iter_mut().for_each(|v| remove_everywhere(v, keys)),
+        _ => {}
+    }
 }
 
 /// The total length a GLB header declares (bytes 8..12, little-endian).
@@ -125,7 +250,7 @@ fn percent_decode(uri: &str) -> String {
 /// The merged mesh as primitives are added.
 #[derive(Default)]
 struct Builder {
-    mesh: Mesh,
+    mesh: IndexedMesh,
     normals: Vec<Vec3>,
     colors: Vec<Vec3>,
     /// Some primitive came without normals (then all are computed).
@@ -196,7 +321,7 @@ impl Builder {
         Ok(())
     }
 
-    fn finish(mut self) -> Mesh {
+    fn finish(mut self) -> IndexedMesh {
         if !self.missing_normals && !self.mesh.positions.is_empty() {
             self.mesh.normals = Some(self.normals);
         }

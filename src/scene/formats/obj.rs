@@ -3,6 +3,7 @@
 
 use super::srgb_to_linear;
 use crate::error::{Error, Result};
+use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;
 use glam::Vec3;
 use std::path::Path;
@@ -23,7 +24,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
             Error::input(path, format!("malformed OBJ{at}: {e}"))
         })?;
     let materials = materials.unwrap_or_default();
-    let mut mesh = Mesh::default();
+    let mut mesh = IndexedMesh::default();
     let mut normals = Vec::new();
     let mut colors = Vec::new();
     let mut any_color = false;
@@ -60,8 +61,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     if any_color {
         mesh.colors = Some(colors);
     }
-    mesh.validate(path)?;
-    Ok(mesh)
+    mesh.into_mesh(path)
 }
 
 /// The first `v`/`vn`/`vt`/`f` line whose fields are not numbers (1-based), to point the

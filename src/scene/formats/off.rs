@@ -4,6 +4,7 @@
 
 use super::{fan, srgb_to_linear};
 use crate::error::{Error, Result};
+use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;
 use glam::Vec3;
 use std::path::Path;
@@ -63,7 +64,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     let nv: usize = t.number("the vertex count").map_err(bad)?;
     let nf: usize = t.number("the face count").map_err(bad)?;
     let _edges: usize = t.number("the edge count").map_err(bad)?;
-    let mut mesh = Mesh::default();
+    let mut mesh = IndexedMesh::default();
     let (mut normals, mut colors) = (Vec::new(), Vec::new());
     let vec3 = |t: &mut Tokens, what: &str| -> std::result::Result<Vec3, String> {
         Ok(Vec3::new(t.number(what)?, t.number(what)?, t.number(what)?))
@@ -106,6 +107,5 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     if with_colour {
         mesh.colors = Some(colors);
     }
-    mesh.validate(path)?;
-    Ok(mesh)
+    mesh.into_mesh(path)
 }

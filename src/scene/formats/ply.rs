@@ -4,6 +4,7 @@
 
 use super::{fan, srgb_to_linear};
 use crate::error::{Error, Result};
+use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;
 use glam::Vec3;
 use std::path::Path;
@@ -223,7 +224,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
         }
         Encoding::Little | Encoding::Big => Reader::Binary { data, pos: 0, big: h.encoding == Encoding::Big },
     };
-    let mut mesh = Mesh::default();
+    let mut mesh = IndexedMesh::default();
     let mut normals = Vec::new();
     let mut colors = Vec::new();
     let mut saw_vertices = false;
@@ -274,8 +275,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     if !colors.is_empty() {
         mesh.colors = Some(colors);
     }
-    mesh.validate(path)?;
-    Ok(mesh)
+    mesh.into_mesh(path)
 }
 
 /// Reads one element instance: scalar properties into `row`, the chosen list into `list`.
