@@ -175,8 +175,11 @@ impl GpuMesh {
     pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode, color: Option<glam::Vec3>) -> Result<Self> {
         let corner_n = normals::corner_normals(mesh, mode);
         let fallback = color.unwrap_or(glam::Vec3::from(DEFAULT_ALBEDO));
-        let corner_c: Option<Vec<glam::Vec3>> =
-            if color.is_some() { None } else { mesh.colors.as_ref().map(|c| c.iter().flatten().copied().collect()) };
+        let corner_c: Option<Vec<glam::Vec3>> = if color.is_some() {
+            None
+        } else {
+            mesh.colors.as_ref().map(|c| c.iter().flatten().copied().collect())
+        };
         let color_of = |c: usize| match &corner_c {
             Some(cc) if cc[c].is_finite() => cc[c],
             _ => fallback,

@@ -67,7 +67,9 @@ impl IndexedMesh {
             corners(&self.normals).filter(|n: &Vec<[Vec3; 3]>| n.iter().flatten().all(|v| usable_normal(*v)));
         let colors = corners(&self.colors).map(|c: Vec<[Vec3; 3]>| {
             // Parts without a colour (NaN) stay NaN; out-of-range values are clamped.
-            c.into_iter().map(|f| f.map(|c| if c.is_finite() { c.clamp(Vec3::ZERO, Vec3::ONE) } else { c })).collect()
+            c.into_iter()
+                .map(|f| f.map(|c| if c.is_finite() { c.clamp(Vec3::ZERO, Vec3::ONE) } else { c }))
+                .collect()
         });
         let weld = weld_map(&self.positions);
         let faces: Vec<[u32; 3]> = self.faces.iter().map(|f| f.map(|i| weld[i as usize])).collect();
@@ -106,9 +108,10 @@ fn usable_normal(n: Vec3) -> bool {
 /// For every vertex, the first earlier vertex within the weld tolerance (or itself). Points
 /// are hashed into cells of the tolerance's size; a match may lie in a neighbouring cell.
 fn weld_map(positions: &[Vec3]) -> Vec<u32> {
-    let (lo, hi) = positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
+    let (lo, hi) =
+        positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
     let tol = WELD_TOLERANCE * (hi - lo).length();
-    if !(tol > 0.0) {
+    if tol.is_nan() || tol <= 0.0 {
         return (0..positions.len() as u32).collect();
     }
     let cell = |p: Vec3| ((p - lo) / tol).floor().as_ivec3();
@@ -145,7 +148,8 @@ impl Mesh {
 
     /// Drops faces that welding collapsed or that have no area, with their attributes.
     fn drop_degenerate_faces(&mut self) {
-        let keep: Vec<bool> = self.faces.iter().map(|f| face_normal(&self.positions, f).length_squared() > 0.0).collect();
+        let keep: Vec<bool> =
+            self.faces.iter().map(|f| face_normal(&self.positions, f).length_squared() > 0.0).collect();
         let mut k = keep.iter();
         self.faces.retain(|_| *k.next().expect("one flag a face"));
         for attr in [&mut self.normals, &mut self.colors].into_iter().flatten() {
@@ -195,7 +199,10 @@ impl Mesh {
         for (fi, f) in self.faces.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (f[k], f[(k + 1) % 3]);
-                edges.entry((a.min(b), a.max(b))).or_default().push(EdgeSide { face: fi as u32, edge: k as u8 });
+                edges
+                    .entry((a.min(b), a.max(b)))
+                    .or_default()
+                    .push(EdgeSide { face: fi as u32, edge: k as u8 });
             }
         }
         edges

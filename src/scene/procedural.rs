@@ -1,9 +1,9 @@
 //! Procedural meshes: the built-in default model and analytic test surfaces.
 
 use super::mesh::{IndexedMesh, Mesh};
-use std::path::Path;
 use glam::{Vec2, Vec3};
 use std::collections::HashMap;
+use std::path::Path;
 
 /// The built-in default model: a sculpted sphere with features at three scales (lobes,
 /// ridges, fine bumps), so a curvature view of it shows concave and convex regions of

@@ -5,8 +5,9 @@
 //! normals mark as creases, boundary and non-manifold edges stay sharp (their new vertices
 //! are midpoints, and a vertex on two of them moves only along them); a vertex where sharp
 //! edges turn by more than the crease angle, or where three or more meet, is a corner and
-//! stays put. So a cube stays a cube, an open square keeps its corners, and a flat-faced
-//! model's outline does not move.
+//! stays put. Inside a plane (coplanar faces) edges split at their midpoints and vertices
+//! stay. So a cube stays a cube, an open square keeps its corners, and a flat-faced model
+//! keeps its surface and outline exactly.
 
 use super::mesh::{face_normal, Mesh};
 use glam::Vec3;
@@ -35,27 +36,35 @@ impl Subdivide {
     }
 }
 
+/// Faces whose unit normals agree this closely (cosine) are coplanar: inside a plane,
+/// subdivision splits at midpoints and moves nothing.
+const COPLANAR_COS: f32 = 1.0 - 1e-6;
+
 /// One edge of the mesh being subdivided.
 struct Edge {
     key: (u32, u32),
     /// Vertices opposite the edge, when exactly two faces share it.
     opposite: Option<[u32; 2]>,
     sharp: bool,
+    /// Its two faces lie in one plane.
+    flat: bool,
 }
 
 /// The edges of `mesh` in sorted order (deterministic sums), each marked sharp when it is a
 /// boundary, non-manifold, a recorded crease or bent by more than `crease_angle` degrees.
 fn classify_edges(mesh: &Mesh, crease_angle: f32) -> Vec<Edge> {
-    let unit: Vec<Vec3> = mesh.faces.iter().map(|f| face_normal(&mesh.positions, f).normalize_or_zero()).collect();
+    let unit: Vec<Vec3> =
+        mesh.faces.iter().map(|f| face_normal(&mesh.positions, f).normalize_or_zero()).collect();
     let cos_limit = crease_angle.to_radians().cos();
     let mut edges: Vec<Edge> = mesh
         .edges()
         .into_iter()
         .map(|(key, sides)| {
             let opposite = (sides.len() == 2).then(|| [0, 1].map(|s| sides[s].opposite(&mesh.faces)));
-            let bent = sides.len() == 2
-                && unit[sides[0].face as usize].dot(unit[sides[1].face as usize]) < cos_limit;
-            Edge { key, opposite, sharp: opposite.is_none() || bent || mesh.is_crease(key.0, key.1) }
+            let cos =
+                if let [s, t] = sides[..] { unit[s.face as usize].dot(unit[t.face as usize]) } else { -1.0 };
+            let sharp = opposite.is_none() || cos < cos_limit || mesh.is_crease(key.0, key.1);
+            Edge { key, opposite, sharp, flat: !sharp && cos >= COPLANAR_COS }
         })
         .collect();
     edges.sort_unstable_by_key(|e| e.key);
@@ -63,11 +72,14 @@ fn classify_edges(mesh: &Mesh, crease_angle: f32) -> Vec<Edge> {
 }
 
 /// Where an old vertex moves: the smooth rule inside, the crease rule along two sharp edges
-/// that continue each other, nowhere at a corner.
-fn even_vertex(mesh: &Mesh, v: usize, ring: &[u32], sharp: &[u32], cos_corner: f32) -> Vec3 {
+/// that continue each other, nowhere at a corner or inside a plane (`flat`: all its edges
+/// are flat). Loop's rules keep a plane's points in the plane but not inside its outline: at
+/// a concave corner of a planar face they would fold triangles over the edge.
+fn even_vertex(mesh: &Mesh, v: usize, ring: &[u32], sharp: &[u32], flat: bool, cos_corner: f32) -> Vec3 {
     let p = mesh.positions[v];
     let at = |u: u32| mesh.positions[u as usize];
     match sharp.len() {
+        0 if flat => p,
         0 | 1 if !ring.is_empty() => {
             let n = ring.len() as f32;
             let beta = if ring.len() == 3 { 3.0 / 16.0 } else { 3.0 / (8.0 * n) };
@@ -95,19 +107,22 @@ pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     let mut positions = mesh.positions.clone();
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); nv];
     let mut sharp: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    let mut flat = vec![true; nv];
     let mut creases = Vec::new();
     // Odd (edge) vertices, numbered after the old ones in edge order.
     for (k, e) in edges.iter().enumerate() {
         let (a, b) = e.key;
         let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
         positions.push(match e.opposite {
-            Some([c, d]) if !e.sharp => {
+            Some([c, d]) if !e.sharp && !e.flat => {
                 (pa + pb) * 0.375 + (mesh.positions[c as usize] + mesh.positions[d as usize]) * 0.125
             }
             _ => (pa + pb) * 0.5,
         });
         ring[a as usize].push(b);
         ring[b as usize].push(a);
+        flat[a as usize] &= e.flat;
+        flat[b as usize] &= e.flat;
         if e.sharp {
             sharp[a as usize].push(b);
             sharp[b as usize].push(a);
@@ -117,7 +132,7 @@ pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     }
     let cos_corner = crease_angle.to_radians().cos();
     for v in 0..nv {
-        positions[v] = even_vertex(mesh, v, &ring[v], &sharp[v], cos_corner);
+        positions[v] = even_vertex(mesh, v, &ring[v], &sharp[v], flat[v], cos_corner);
     }
     let mid = |a: u32, b: u32| {
         let key = (a.min(b), a.max(b));

@@ -59,8 +59,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
 
 /// Extensions that change what the geometry is: a file that requires one cannot be read
 /// without decoding it.
-const GEOMETRY_EXTENSIONS: [&str; 4] =
-    ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization", "EXT_mesh_gpu_instancing"];
+const GEOMETRY_EXTENSIONS: [&str; 4] = [
+    "KHR_draco_mesh_compression",
+    "EXT_meshopt_compression",
+    "KHR_mesh_quantization",
+    "EXT_mesh_gpu_instancing",
+];
 
 /// The document with what lightwarp does not read taken out first (see [`strip_unused`]),
 /// then checked strictly by the `gltf` crate; what was taken out is said once.
@@ -107,7 +111,7 @@ fn strip_unused(root: &mut Value) -> std::result::Result<Vec<String>, String> {
     used.dedup();
     for key in ["cameras", "animations", "skins", "textures", "images", "samplers"] {
         match obj.remove(key) {
-            Some(Value::Array(a)) if !a.is_empty() => ignored.push(format!("{} {key}", a.len())),
+            Some(Value::Array(a)) if !a.is_empty() => ignored.push(format!("{key} ({})", a.len())),
             _ => {}
         }
     }
@@ -159,9 +163,7 @@ fn strip_unused(root: &mut Value) -> std::result::Result<Vec<String>, String> {
 }
 
 /// The objects in a JSON array (none when `v` is not an array).
-fn array_items(
-    v: Option<&mut Value>,
-) -> impl Iterator<Item = &mut Map<String, Value>> {
+fn array_items(v: Option<&mut Value>) -> impl Iterator<Item = &mut Map<String, Value>> {
     v.and_then(|v| v.as_array_mut()).into_iter().flatten().filter_map(|v| v.as_object_mut())
 }
 
