@@ -133,7 +133,7 @@ fn unmatched(a: &[bool], b: &[bool], w: usize) -> usize {
 fn flat_faced(m: &Mesh) -> bool {
     let unit: Vec<Vec3> =
         m.faces.iter().map(|f| lightwarp::scene::mesh::face_normal(&m.positions, f).normalize()).collect();
-    m.edges().iter().all(|(&(a, b), sides)| match sides[..] {
+    m.edges().iter().all(|((a, b), sides)| match sides[..] {
         [s, t] => {
             let cos = unit[s.face as usize].dot(unit[t.face as usize]);
             cos > 1.0 - 1e-6 || cos < 60f32.to_radians().cos() || m.is_crease(a, b)
@@ -296,7 +296,7 @@ fn fandisk_keeps_its_creases() {
         let marked = subdivide(&m, 2, 60.0);
         fine.edges()
             .iter()
-            .filter(|(&(a, b), s)| s.len() == 2 && marked.is_crease(a, b))
+            .filter(|&((a, b), s)| s.len() == 2 && marked.is_crease(a, b))
             .map(|(_, s)| {
                 unit[s[0].face as usize].dot(unit[s[1].face as usize]).clamp(-1.0, 1.0).acos().to_degrees()
             })

@@ -178,9 +178,9 @@ impl Mesh {
         let Some(normals) = &self.normals else { return Vec::new() };
         let cos_limit = NORMAL_SPLIT_ANGLE.to_radians().cos();
         let same = |a: Vec3, b: Vec3| a.normalize().dot(b.normalize()) >= cos_limit;
-        let mut creases: Vec<(u32, u32)> = self
+        let creases: Vec<(u32, u32)> = self
             .edges()
-            .into_iter()
+            .iter()
             .filter(|(_, faces)| faces.len() == 2)
             .filter(|((a, b), faces)| {
                 let at = |v: u32, s: &EdgeSide| normals[s.face as usize][s.corner_of(v, &self.faces)];
@@ -188,24 +188,12 @@ impl Mesh {
             })
             .map(|(e, _)| e)
             .collect();
-        creases.sort_unstable();
         creases
     }
 
-    /// Every edge as a sorted `(low, high)` vertex pair with the faces that share it, in face
-    /// order.
-    pub fn edges(&self) -> HashMap<(u32, u32), Vec<EdgeSide>> {
-        let mut edges: HashMap<(u32, u32), Vec<EdgeSide>> = HashMap::with_capacity(self.faces.len() * 3 / 2);
-        for (fi, f) in self.faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                edges
-                    .entry((a.min(b), a.max(b)))
-                    .or_default()
-                    .push(EdgeSide { face: fi as u32, edge: k as u8 });
-            }
-        }
-        edges
+    /// Every edge with the faces along it, in `(low, high)` vertex order.
+    pub fn edges(&self) -> Edges {
+        Edges::of(&self.faces, self.positions.len())
     }
 
     /// Whether `(a, b)` (either order) is among the recorded creases.
@@ -223,6 +211,61 @@ impl Mesh {
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.faces.len()
+    }
+}
+
+/// The faces along one edge: two on a manifold edge, so they live inline.
+pub type EdgeSides = smallvec::SmallVec<[EdgeSide; 2]>;
+
+/// Every edge of a mesh, sorted by its `(low, high)` vertex pair, with the faces along it.
+/// Built by bucketing each face edge under its lower vertex (no hashing: 3.3M triangles in
+/// a fraction of a second, where a hash map of edges took seconds).
+pub struct Edges {
+    /// The sorted `(low, high)` vertex pairs.
+    pub keys: Vec<(u32, u32)>,
+    /// The faces' sides along each edge, in face order.
+    pub sides: Vec<EdgeSides>,
+    /// For face `f`'s edge `k` (corner `k` to corner `k + 1`), at `3 f + k`: its edge index.
+    pub index: Vec<u32>,
+}
+
+impl Edges {
+    /// The edges of `faces` over `vertices` vertices.
+    pub fn of(faces: &[[u32; 3]], vertices: usize) -> Edges {
+        let ends = |h: usize| {
+            let f = faces[h / 3];
+            let (a, b) = (f[h % 3], f[(h + 1) % 3]);
+            (a.min(b), a.max(b))
+        };
+        let mut start = vec![0u32; vertices + 1];
+        (0..faces.len() * 3).for_each(|h| start[ends(h).0 as usize + 1] += 1);
+        (0..vertices).for_each(|v| start[v + 1] += start[v]);
+        // (high end, face edge) in buckets by the low end.
+        let mut bucket = vec![(0u32, 0u32); faces.len() * 3];
+        let mut fill = start.clone();
+        for h in 0..faces.len() * 3 {
+            let (lo, hi) = ends(h);
+            bucket[fill[lo as usize] as usize] = (hi, h as u32);
+            fill[lo as usize] += 1;
+        }
+        let mut edges = Edges { keys: Vec::new(), sides: Vec::new(), index: vec![0; faces.len() * 3] };
+        for lo in 0..vertices {
+            let run = &mut bucket[start[lo] as usize..start[lo + 1] as usize];
+            run.sort_unstable();
+            for group in run.chunk_by(|x, y| x.0 == y.0) {
+                let id = edges.keys.len() as u32;
+                edges.keys.push((lo as u32, group[0].0));
+                let side = |&(_, h): &(u32, u32)| EdgeSide { face: h / 3, edge: (h % 3) as u8 };
+                edges.sides.push(group.iter().map(side).collect());
+                group.iter().for_each(|&(_, h)| edges.index[h as usize] = id);
+            }
+        }
+        edges
+    }
+
+    /// Each edge's key and sides, in key order.
+    pub fn iter(&self) -> impl Iterator<Item = ((u32, u32), &EdgeSides)> {
+        self.keys.iter().copied().zip(&self.sides)
     }
 }
 

@@ -9,7 +9,7 @@
 //! stay. So a cube stays a cube, an open square keeps its corners, and a flat-faced model
 //! keeps its surface and outline exactly.
 
-use super::mesh::{face_normal, Mesh};
+use super::mesh::{face_normal, Edges, Mesh};
 use glam::Vec3;
 
 /// How much to subdivide.
@@ -52,13 +52,11 @@ struct Edge {
 
 /// The edges of `mesh` in sorted order (deterministic sums), each marked sharp when it is a
 /// boundary, non-manifold, a recorded crease or bent by more than `crease_angle` degrees.
-fn classify_edges(mesh: &Mesh, crease_angle: f32) -> Vec<Edge> {
+fn classify_edges(mesh: &Mesh, all: &Edges, crease_angle: f32) -> Vec<Edge> {
     let unit: Vec<Vec3> =
         mesh.faces.iter().map(|f| face_normal(&mesh.positions, f).normalize_or_zero()).collect();
     let cos_limit = crease_angle.to_radians().cos();
-    let mut edges: Vec<Edge> = mesh
-        .edges()
-        .into_iter()
+    all.iter()
         .map(|(key, sides)| {
             let opposite = (sides.len() == 2).then(|| [0, 1].map(|s| sides[s].opposite(&mesh.faces)));
             let cos =
@@ -66,9 +64,7 @@ fn classify_edges(mesh: &Mesh, crease_angle: f32) -> Vec<Edge> {
             let sharp = opposite.is_none() || cos < cos_limit || mesh.is_crease(key.0, key.1);
             Edge { key, opposite, sharp, flat: !sharp && cos >= COPLANAR_COS }
         })
-        .collect();
-    edges.sort_unstable_by_key(|e| e.key);
-    edges
+        .collect()
 }
 
 /// Where an old vertex moves: the smooth rule inside, the crease rule along two sharp edges
@@ -103,7 +99,8 @@ fn even_vertex(mesh: &Mesh, v: usize, ring: &[u32], sharp: &[u32], flat: bool, c
 /// One level of Loop subdivision; edges sharper than `crease_angle` (degrees) stay creases.
 pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     let nv = mesh.positions.len();
-    let edges = classify_edges(mesh, crease_angle);
+    let all = mesh.edges();
+    let edges = classify_edges(mesh, &all, crease_angle);
     let mut positions = mesh.positions.clone();
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); nv];
     let mut sharp: Vec<Vec<u32>> = vec![Vec::new(); nv];
@@ -134,13 +131,10 @@ pub fn loop_once(mesh: &Mesh, crease_angle: f32) -> Mesh {
     for v in 0..nv {
         positions[v] = even_vertex(mesh, v, &ring[v], &sharp[v], flat[v], cos_corner);
     }
-    let mid = |a: u32, b: u32| {
-        let key = (a.min(b), a.max(b));
-        (nv + edges.binary_search_by_key(&key, |e| e.key).expect("every face edge is an edge")) as u32
-    };
+    let mid = |f: usize, k: usize| nv as u32 + all.index[3 * f + k];
     let mut faces = Vec::with_capacity(mesh.faces.len() * 4);
-    for &[a, b, c] in &mesh.faces {
-        let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+    for (f, &[a, b, c]) in mesh.faces.iter().enumerate() {
+        let (ab, bc, ca) = (mid(f, 0), mid(f, 1), mid(f, 2));
         faces.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
     }
     creases.sort_unstable();
