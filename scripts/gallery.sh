@@ -22,4 +22,9 @@ lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-r
 for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done
+# Hard surfaces as exporters split them: a flat-shaded L bracket (PLY, one normal per face)
+# in every preset, and a glTF box with its node transform.
+for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
+  lw render tests/data/hard/bracket_flat.ply --style "$style" -o "$out/hard-$style.png" --size 320x240 --azimuth 35 --elevation 25 --background white
+done
 echo "gallery written to $out"

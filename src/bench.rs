@@ -163,7 +163,8 @@ fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static 
 }
 
 /// The inputs: a 16-bit PNG normal image of the frame (decode, mask and green guesses, and
-/// the G-buffer it makes), and the mesh as OBJ and binary PLY (parse and validate).
+/// the G-buffer it makes), the mesh as OBJ and binary PLY (parse, check, weld), one level of
+/// subdivision and the smooth normals of the result.
 fn input_stages(gb: &crate::GBuffer, mesh: &crate::scene::Mesh) -> Result<Vec<(&'static str, Duration)>> {
     use crate::scene::normal_image::{NormalImage, NormalImageSpec};
     let dir = std::env::temp_dir().join(format!("lightwarp-bench-inputs-{}", std::process::id()));
@@ -198,11 +199,19 @@ fn input_stages(gb: &crate::GBuffer, mesh: &crate::scene::Mesh) -> Result<Vec<(&
     crate::scene::Mesh::load(&ply)?;
     let t_ply = t.elapsed();
     let _ = std::fs::remove_dir_all(&dir);
+    let t = Instant::now();
+    let fine = crate::scene::subdivide::loop_once(mesh, 60.0);
+    let t_subdivide = t.elapsed();
+    let t = Instant::now();
+    let _ = crate::scene::normals::corner_normals(&fine, NormalMode::default());
+    let t_normals = t.elapsed();
     Ok(vec![
         ("cpu scene.normal_image: decode 16-bit PNG", t_decode),
         ("cpu scene.normal_image: gbuffer", t_gbuffer),
         ("cpu scene.formats: OBJ (bench mesh)", t_obj),
         ("cpu scene.formats: binary PLY (bench mesh)", t_ply),
+        ("cpu scene.subdivide: 1 level (bench mesh)", t_subdivide),
+        ("cpu scene.normals: subdivided bench mesh", t_normals),
     ])
 }
 

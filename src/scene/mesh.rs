@@ -105,8 +105,10 @@ fn usable_normal(n: Vec3) -> bool {
     n.is_finite() && n.length_squared() > 0.0
 }
 
-/// For every vertex, the first earlier vertex within the weld tolerance (or itself). Points
-/// are hashed into cells of the tolerance's size; a match may lie in a neighbouring cell.
+/// For every vertex, the first earlier vertex within the weld tolerance (or itself).
+/// Representatives are hashed into cells twice the tolerance wide, chained through `next`;
+/// a match lies in the point's own cell or, per axis, the neighbour on its nearer side, so
+/// eight cells are searched.
 fn weld_map(positions: &[Vec3]) -> Vec<u32> {
     let (lo, hi) =
         positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
@@ -114,25 +116,60 @@ fn weld_map(positions: &[Vec3]) -> Vec<u32> {
     if tol.is_nan() || tol <= 0.0 {
         return (0..positions.len() as u32).collect();
     }
-    let cell = |p: Vec3| ((p - lo) / tol).floor().as_ivec3();
-    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::with_capacity(positions.len());
+    let mut head: HashMap<glam::IVec3, u32, CellHash> = HashMap::default();
+    head.reserve(positions.len());
+    let mut next = vec![u32::MAX; positions.len()];
     let mut map = Vec::with_capacity(positions.len());
-    for (i, p) in positions.iter().enumerate() {
-        let c = cell(*p);
-        let near = (0..27).map(|k| c + glam::IVec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1));
-        let found = near
-            .filter_map(|k| grid.get(&k))
-            .flatten()
-            .copied()
-            .filter(|&j| positions[j as usize].distance(*p) <= tol)
-            .min();
-        map.push(found.unwrap_or_else(|| {
-            grid.entry(c).or_default().push(i as u32);
-            i as u32
-        }));
+    for (i, &p) in positions.iter().enumerate() {
+        let q = (p - lo) / (2.0 * tol);
+        let cell = q.floor().as_ivec3();
+        // -1 or +1 per axis: the neighbour on the side of the cell that p is nearer to.
+        let side = (q - q.floor()).cmpge(Vec3::splat(0.5));
+        let side = glam::IVec3::select(side, glam::IVec3::ONE, glam::IVec3::NEG_ONE);
+        let mut found = u32::MAX;
+        for k in 0..8 {
+            let pick = glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0);
+            let mut j = head.get(&(cell + glam::IVec3::select(pick, side, glam::IVec3::ZERO))).copied();
+            while let Some(r) = j.filter(|&r| r != u32::MAX) {
+                if r < found && positions[r as usize].distance(p) <= tol {
+                    found = r;
+                }
+                j = Some(next[r as usize]);
+            }
+        }
+        if found == u32::MAX {
+            found = i as u32;
+            next[i] = head.insert(cell, found).unwrap_or(u32::MAX);
+        }
+        map.push(found);
     }
     map
 }
+
+/// A multiplicative hash for cell coordinates: the default SipHash costs more than the
+/// whole PLY parse.
+#[derive(Default, Clone, Copy)]
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        bytes.iter().for_each(|&b| self.write_u64(b as u64));
+    }
+
+    fn write_i32(&mut self, v: i32) {
+        self.write_u64(v as u32 as u64);
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type CellHash = std::hash::BuildHasherDefault<CellHasher>;
 
 impl Mesh {
     /// Loads a mesh file, its format chosen by extension (.obj, .ply, .off, .gltf, .glb)
