@@ -64,6 +64,11 @@ fn split_vertices_weld_into_one_surface() {
     // Every edge of the flat cone is drawn sharp by its normals, however shallow.
     assert_eq!(load("cone_flat.obj").creases.len(), 16 + 16);
     assert!(load("cube_welded.obj").creases.is_empty(), "no normals, no recorded creases");
+    // A smooth surface split at its UV seam and poles (equal normals on both sides) welds
+    // into a closed surface with no crease.
+    let sphere = lightwarp::scene::procedural::uv_sphere(Vec3::ZERO, 1.0, 16, 32);
+    assert!(sphere.creases.is_empty(), "{} creases on a smooth sphere", sphere.creases.len());
+    assert!(sphere.edges().iter().all(|(_, s)| s.len() == 2), "the welded sphere is closed");
 }
 
 #[test]
