@@ -1,4 +1,4 @@
-//! The descriptor on synthetic G-buffers with closed-form answers (DESIGN.md §5), on the CPU
+//! The descriptor on synthetic G-buffers with closed-form answers (ARCHITECTURE.md, Facts: testing), on the CPU
 //! twin and on every GPU backend, at 512x512.
 
 mod common;

@@ -635,3 +635,20 @@ fn an_existing_output_is_replaced_whole() {
     assert_eq!(image::open(&png).unwrap().to_rgba8().dimensions(), (48, 36));
     assert_eq!(files_in(dir.path()).len(), 1, "no temporary file left");
 }
+
+#[test]
+fn a_run_without_xdg_runtime_dir_prints_only_our_own_lines() {
+    if !gpu_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("quiet.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
+        .args(["curvature", "-o", png.to_str().unwrap(), "--size", "64x48"])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.trim().is_empty(), "a good run prints nothing on stderr: {err}");
+}

@@ -1,4 +1,4 @@
-//! The warp's oracles (DESIGN.md §5): W⁻¹(W(ℓ)) = ℓ, |W(ℓ)| = 1, α = 0 is the identity,
+//! The warp's oracles (ARCHITECTURE.md, Facts: testing): W⁻¹(W(ℓ)) = ℓ, |W(ℓ)| = 1, α = 0 is the identity,
 //! λ stays within (tan 30°, tan 60°), J is W⁻¹'s area ratio and integrates to 4π.
 
 mod common;

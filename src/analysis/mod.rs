@@ -60,7 +60,7 @@ impl Default for AnalysisParams {
             scale: 0.005,
             iterations: None,
             // Dead zones: a linear ramp would lower the conductance on steep but smooth
-            // surface and bias the curvature near outlines (DESIGN.md §5).
+            // surface and bias the curvature near outlines (ARCHITECTURE.md, Facts: testing).
             silhouette_slope: (4.0, 12.0),
             crease_angle: (15.0, 30.0),
             importance: Importance::Uniform,

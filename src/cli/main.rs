@@ -9,6 +9,7 @@ use lightwarp::{bench, pipeline, style, Engine, Result};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    lightwarp::gpu::context::quiet_mesa_wsi();
     let argv = match with_style(std::env::args().collect()) {
         Ok(a) => a,
         Err(e) => {

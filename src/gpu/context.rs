@@ -14,9 +14,9 @@ pub enum BackendChoice {
     Vulkan,
     /// OpenGL / GLES through EGL (llvmpipe on a machine without a GPU).
     Gl,
-    /// Metal (macOS; only where the crate was built with the `metal` feature).
+    /// Metal (macOS; wgpu's `metal` backend, compiled on Apple platforms only).
     Metal,
-    /// DirectX 12 (Windows; only with the `dx12` feature).
+    /// DirectX 12 (Windows; wgpu's `dx12` backend, compiled on Windows only).
     Dx12,
 }
 
@@ -181,4 +181,16 @@ pub fn report(gpu: &Gpu) -> String {
         l.max_compute_invocations_per_workgroup,
         gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY),
     )
+}
+
+/// Points `XDG_RUNTIME_DIR` at the temporary folder when it is unset or not a folder
+/// (containers, cron, CI), so that Mesa's Vulkan window-system code does not print
+/// "XDG_RUNTIME_DIR is invalid or not set" twice before lightwarp's own output. Call it
+/// first thing in `main`, before any thread starts (changing the environment is only sound
+/// while one thread runs).
+pub fn quiet_mesa_wsi() {
+    let set = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if !set {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
 }
