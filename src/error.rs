@@ -28,12 +28,29 @@ pub enum Error {
     /// No GPU adapter could be found, or a device could not be created.
     #[error("{0}")]
     Gpu(String),
+    /// A batch ran, and some of its jobs failed (each was reported).
+    #[error("{failed} of {total} jobs failed")]
+    JobsFailed {
+        /// How many failed.
+        failed: usize,
+        /// How many ran.
+        total: usize,
+    },
 }
 
 impl Error {
     /// An [`Error::Input`] for `path`.
     pub fn input(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::Input { path: path.into(), message: message.into() }
+    }
+
+    /// The process exit code for this error: 1 when a batch lost jobs, 2 for usage, input
+    /// and device errors.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::JobsFailed { .. } => 1,
+            _ => 2,
+        }
     }
 
     /// An [`Error::Io`] for `path`.

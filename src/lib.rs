@@ -18,7 +18,8 @@
 //! 7. [`view`]: pictures of the descriptor (the curvature view) and of the radiance;
 //! 8. [`export`]: PNG, SVG and float EXR, written atomically.
 //!
-//! [`pipeline`] runs whole jobs; [`style`] reads presets; [`batch`] runs many.
+//! [`settings`] declares every option once; [`style`] reads presets into settings;
+//! [`pipeline`] runs whole jobs; [`batch`] runs many.
 //!
 //! [`Engine`] holds a device and its compiled pipelines, so a batch reuses both.
 
@@ -36,6 +37,7 @@ pub mod lines;
 pub mod picture;
 pub mod pipeline;
 pub mod scene;
+pub mod settings;
 pub mod shading;
 pub mod style;
 pub mod stylize;
@@ -47,3 +49,4 @@ pub use engine::Engine;
 pub use error::{Error, Result};
 pub use gbuffer::GBuffer;
 pub use gpu::{BackendChoice, Gpu};
+pub use settings::{Input, Settings, Verb};

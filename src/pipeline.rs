@@ -55,18 +55,6 @@ impl AnalysisDevice {
     }
 }
 
-impl std::str::FromStr for AnalysisDevice {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "auto" => Ok(Self::Auto),
-            "gpu" => Ok(Self::Gpu),
-            "cpu" => Ok(Self::Cpu),
-            _ => Err(Error::Invalid(format!("--analysis '{s}': expected auto, gpu or cpu"))),
-        }
-    }
-}
-
 /// What every rendering verb shares: the model, the camera, the image and the descriptor.
 #[derive(Clone, Debug)]
 pub struct ViewSpec {
@@ -129,17 +117,6 @@ pub enum EnvSource {
     Sky,
     /// An equirectangular .hdr or .exr file.
     File(PathBuf),
-}
-
-impl std::str::FromStr for EnvSource {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        Ok(match s {
-            "studio" => EnvSource::Studio,
-            "sky" => EnvSource::Sky,
-            path => EnvSource::File(PathBuf::from(path)),
-        })
-    }
 }
 
 /// A warped-lighting render (Sections 5 and 6).

@@ -130,7 +130,7 @@ fn preset_errors_name_the_file_line_key_and_range() {
         ),
         (
             write("type.toml", "[shading]\nmaterial = 3\n"),
-            vec!["type.toml", "line 2", "shading.material must be a string"],
+            vec!["type.toml", "line 2", "shading.material = 3 must be a string"],
         ),
         (
             write("alpha.toml", "[warping]\nalpha = 500\n"),
@@ -154,6 +154,61 @@ fn preset_errors_name_the_file_line_key_and_range() {
     }
     let out = lightwarp(&["render", "--set", "stylize.gamma=4"]);
     assert!(error_line(&out).contains("stylize.gamma = 4 is out of range"));
-    let out = lightwarp(&["curvature", "--style", "cartoon"]);
-    assert!(error_line(&out).contains("is for `lightwarp render`"));
+    // A style for another verb applies what applies, and says once what it skipped.
+    if common::engines().is_empty() {
+        eprintln!("note: no GPU adapter, the style-for-another-verb part of preset_errors_name_the_file_line_key_and_range skipped");
+        return;
+    }
+    let png = dir.path().join("c.png");
+    let out = lightwarp(&["curvature", "--style", "cartoon", "-o", png.to_str().unwrap(), "--size", "64x48"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let said: Vec<&str> = err.lines().filter(|l| l.contains("do not apply")).collect();
+    assert_eq!(said.len(), 1, "said once: {err}");
+    assert!(said[0].contains("warping.alpha") && said[0].contains("`curvature`"), "{}", said[0]);
+}
+
+#[test]
+fn the_key_table_in_styles_readme_is_the_declared_one() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("styles/README.md");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (start, end) = (
+        "<!-- keys: generated from src/settings, `LIGHTWARP_BLESS=1 cargo test --test styles` -->\n",
+        "<!-- /keys -->",
+    );
+    let (Some(i), Some(j)) = (text.find(start), text.find(end)) else {
+        panic!("styles/README.md lacks the key table markers")
+    };
+    let table = lightwarp::settings::key_table();
+    if std::env::var_os("LIGHTWARP_BLESS").is_some() {
+        std::fs::write(&path, format!("{}{start}{table}{}", &text[..i], &text[j..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &text[i + start.len()..j],
+        table,
+        "styles/README.md's key table differs from the declarations"
+    );
+}
+
+#[test]
+fn every_declared_default_round_trips_through_toml_and_its_flag() {
+    let defaults = lightwarp::Settings::default();
+    for o in lightwarp::settings::OPTIONS {
+        let Some(v) = (o.get)(&defaults) else { continue };
+        let mut s = lightwarp::Settings::default();
+        s.set(&o.name(), &v).unwrap_or_else(|e| panic!("{}: {e}", o.name()));
+        assert_eq!(s, defaults, "{} = {v} changed the settings", o.name());
+        let text = match &v {
+            toml::Value::String(t) => t.clone(),
+            other => other.to_string(),
+        };
+        s.set_flag(o, &text).unwrap_or_else(|e| panic!("--{} {text}: {e}", o.flag));
+        assert_eq!(s, defaults, "--{} {text} changed the settings", o.flag);
+        assert!(
+            lightwarp::settings::by_flag(o.flag).is_some_and(|d| d.name() == o.name()),
+            "{}: one flag",
+            o.flag
+        );
+    }
 }

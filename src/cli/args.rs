@@ -1,16 +1,10 @@
-//! Command-line arguments (clap). Parsing only: every verb calls the library.
+//! Command-line arguments (clap). Inputs, outputs and verb options are declared here; every
+//! setting's flag comes from its one declaration in `lightwarp::settings` ([`settings_flags`]).
+//! Parsing only: every verb calls the library.
 
-use clap::{Args, Parser, Subcommand};
-use glam::{Vec2, Vec3};
-use lightwarp::analysis::{AnalysisParams, Importance};
-use lightwarp::lines::{LineParams, LineStyle};
-use lightwarp::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
-use lightwarp::scene::normal_image::NormalImageSpec;
-use lightwarp::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
-use lightwarp::shading::Material;
-use lightwarp::stylize::quantize::{Bilateral, QuantizeParams};
-use lightwarp::view::{Background, CurvatureStyle, Tonemap};
-use lightwarp::{BackendChoice, Error, Result};
+use clap::{Arg, ArgAction, ArgMatches, Args, Parser, Subcommand};
+use lightwarp::settings::{self, Declared, Settings, Verb};
+use lightwarp::{Input, Result};
 use std::path::PathBuf;
 
 /// Light warping for enhanced surface depiction: shape descriptors and curvature views.
@@ -71,6 +65,7 @@ pub enum Command {
     ///   lightwarp batch --manifest models.txt --style ink --ext svg -o drawings/
     ///   lightwarp batch 'scans/*.obj' -o out/ --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT
     ///
+    /// Every setting's flag applies to every job, after the job's style.
     /// Exit code 1 if any job failed (the summary says which), 2 for usage errors.
     #[command(verbatim_doc_comment)]
     Batch(BatchArgs),
@@ -95,42 +90,72 @@ pub enum Command {
     Bench(BenchArgs),
 }
 
-/// Camera options shared by the rendering verbs.
-#[derive(Args, Debug)]
-pub struct CameraArgs {
-    /// Orbit angle about the up axis, degrees.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub azimuth: f32,
-    /// Angle above the horizon, degrees.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub elevation: f32,
-    /// Distance, as a factor of the distance that fits the model.
-    #[arg(long, default_value_t = 1.0)]
-    pub distance: f32,
-    /// Vertical field of view, degrees.
-    #[arg(long, default_value_t = 30.0)]
-    pub fov: f32,
-    /// Orthographic projection.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub ortho: bool,
-    /// World units spanning the image height (implies --ortho).
-    #[arg(long)]
-    pub ortho_height: Option<f32>,
-    /// The model's up axis: y or z.
-    #[arg(long, default_value = "y")]
-    pub up_axis: String,
-    /// Explicit eye position X,Y,Z (with --target and --up).
-    #[arg(long, allow_hyphen_values = true)]
-    pub eye: Option<String>,
-    /// Explicit target X,Y,Z.
-    #[arg(long, allow_hyphen_values = true)]
-    pub target: Option<String>,
-    /// Explicit up vector X,Y,Z.
-    #[arg(long, allow_hyphen_values = true)]
-    pub up: Option<String>,
+/// The subcommands that take settings flags, and the verb whose sections they take.
+pub const SETTINGS_VERBS: [(&str, Verb); 6] = [
+    ("render", Verb::Render),
+    ("curvature", Verb::Curvature),
+    ("lines", Verb::Lines),
+    ("quantize", Verb::Quantize),
+    ("batch", Verb::Render),
+    ("turntable", Verb::Render),
+];
+
+/// The flags of every setting `verb` uses, from their declarations: values are read as
+/// text and checked by the settings model, so errors name the flag and the range.
+pub fn settings_flags(verb: Verb) -> Vec<Arg> {
+    settings::OPTIONS
+        .iter()
+        .filter(|o| verb.uses(o))
+        .map(|o| {
+            let arg = Arg::new(o.flag).long(o.flag).help(o.doc).action(ArgAction::Set);
+            if o.is_bool {
+                arg.num_args(0..=1).default_missing_value("true").value_name("BOOL")
+            } else {
+                // Values may start with '-': negative angles, "-1,0,2" eyes.
+                arg.value_name(o.expects).allow_hyphen_values(true)
+            }
+        })
+        .collect()
 }
 
-/// Model, camera, image and descriptor options shared by the rendering verbs.
+/// The settings flags typed on the command line, in declaration order.
+pub fn typed_flags(m: &ArgMatches, verb: Verb) -> Vec<(&'static Declared, String)> {
+    settings::OPTIONS
+        .iter()
+        .filter(|o| verb.uses(o))
+        .filter_map(|o| m.try_get_one::<String>(o.flag).ok().flatten().map(|v| (o, v.clone())))
+        .collect()
+}
+
+/// Settings from the defaults, a preset, `--set` overrides and typed flags, in that order
+/// (the last one wins). Keys of the preset that `verb` does not use are named once.
+pub fn settings_for(
+    verb: Verb,
+    preset: Option<&lightwarp::style::Preset>,
+    sets: &[String],
+    flags: &[(&'static Declared, String)],
+) -> Result<Settings> {
+    let mut s = Settings::default();
+    if let Some(p) = preset {
+        let skipped = p.apply(&mut s, verb)?;
+        if !skipped.is_empty() {
+            log::warn!(
+                "style '{}' is for `{}`: {} do not apply to `{}` (ignored)",
+                p.name,
+                p.verb.name(),
+                skipped.join(", "),
+                verb.name()
+            );
+        }
+    }
+    s.apply_sets(sets)?;
+    for (o, text) in flags {
+        s.set_flag(o, text)?;
+    }
+    Ok(s)
+}
+
+/// What the rendering verbs take besides settings: the input and its companions.
 #[derive(Args, Debug)]
 pub struct ViewArgs {
     /// Mesh file (.obj, .ply, .off, .gltf, .glb); without it, the built-in Stanford bunny.
@@ -149,68 +174,9 @@ pub struct ViewArgs {
     /// Linear depth for --normals, EXR, in image heights (silhouettes from depth jumps).
     #[arg(long, requires = "normals")]
     pub depth: Option<PathBuf>,
-    /// How --normals colours encode normals: auto, linear (n/2 + 1/2), srgb or signed.
-    #[arg(long, default_value = "auto")]
-    pub normal_encoding: String,
-    /// Green channel of --normals: auto (from the normals' curl), up (OpenGL) or down (DirectX).
-    #[arg(long, default_value = "auto")]
-    pub green: String,
-    /// Image size WxH (with --normals, the image's own size is used).
-    #[arg(long, default_value = "800x600")]
-    pub size: String,
-    #[command(flatten)]
-    pub camera: CameraArgs,
-    /// Face normals instead of smooth ones.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub flat: bool,
-    /// Mesh edges sharper than this (degrees) keep split normals, so they show as creases.
-    #[arg(long, default_value_t = 60.0)]
-    pub crease_angle: f32,
-    /// Loop subdivision levels, or auto (coarse meshes up to ~100k triangles).
-    #[arg(long, default_value = "auto")]
-    pub subdivide: String,
-    /// Feature scale: the diffusion's blur radius as a fraction of the image height.
-    #[arg(long, default_value_t = 0.005)]
-    pub scale: f32,
-    /// Diffusion iterations (overrides --scale).
-    #[arg(long)]
-    pub iterations: Option<u32>,
     /// Greyscale importance map: white keeps fine detail, black gets the full --scale.
     #[arg(long)]
     pub importance: Option<PathBuf>,
-    /// Keep fine detail around X,Y (fractions of width and height, 0,0 top left).
-    #[arg(long)]
-    pub focus: Option<String>,
-    /// Radius of the focus, as a fraction of the image height.
-    #[arg(long, default_value_t = 0.25)]
-    pub focus_radius: f32,
-    /// Where the analysis and quantization run: auto (the CPU twin on software adapters), gpu or cpu.
-    #[arg(long, default_value = "auto")]
-    pub analysis: String,
-    /// Anti-aliasing: samples per pixel along each axis (1 to 4).
-    #[arg(long, default_value_t = 2)]
-    pub supersample: u32,
-    /// transparent, white, black or #rrggbb.
-    #[arg(long, default_value = "transparent")]
-    pub background: String,
-    /// Stroke silhouette and crease lines over the picture.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub lines: bool,
-    /// Silhouette line width in pixels (creases are 0.7 of it).
-    #[arg(long, default_value_t = 1.6)]
-    pub line_width: f32,
-    /// Line colour: #rrggbb, white or black.
-    #[arg(long, default_value = "black")]
-    pub line_color: String,
-    /// Line opacity, 0 to 1.
-    #[arg(long, default_value_t = 1.0)]
-    pub line_opacity: f32,
-    /// Taper line width with depth, 0 to 1 (the farthest lines get 1 − taper of the width).
-    #[arg(long, default_value_t = 0.0)]
-    pub line_taper: f32,
-    /// Normals turning by more than this (degrees) between pixels draw a crease line.
-    #[arg(long, default_value_t = 40.0)]
-    pub line_crease_angle: f32,
     /// Also write the lines as SVG paths to this file.
     #[arg(long)]
     pub svg: Option<PathBuf>,
@@ -221,6 +187,22 @@ pub struct ViewArgs {
     /// Override one preset key, e.g. --set warping.alpha=0.5 (repeatable).
     #[arg(long)]
     pub set: Vec<String>,
+}
+
+impl ViewArgs {
+    /// The input the arguments name.
+    pub fn input(&self) -> Input {
+        match (&self.model, &self.normals) {
+            (_, Some(normals)) => Input::NormalImage {
+                normals: normals.clone(),
+                mask: self.mask.clone(),
+                albedo: self.albedo.clone(),
+                depth: self.depth.clone(),
+            },
+            (Some(m), None) => Input::Mesh(m.clone()),
+            (None, None) => Input::BuiltIn,
+        }
+    }
 }
 
 /// `lightwarp curvature`.
@@ -234,12 +216,6 @@ pub struct CurvatureArgs {
     /// Also write every buffer as float32 OpenEXR channels.
     #[arg(long)]
     pub raw: Option<PathBuf>,
-    /// |H| (per image height) at about three quarters of the colour scale.
-    #[arg(long, default_value_t = 8.0)]
-    pub range: f32,
-    /// No black silhouettes and creases.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub no_lines: bool,
 }
 
 /// `lightwarp render`.
@@ -250,83 +226,16 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short, long, default_value = "render.png")]
     pub output: PathBuf,
-    /// Environment: studio, sky, or an equirectangular .hdr / .exr file.
-    #[arg(long, default_value = "studio")]
-    pub env: String,
-    /// Turn the environment about the up axis, degrees.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub env_rotate: f32,
-    /// Exposure in stops.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub exposure: f32,
-    /// Pre-sampled environment lights (median cut).
-    #[arg(long, default_value_t = 54)]
-    pub lights: usize,
-    /// Warp magnitude α (0 turns warping off; curvatures are per image height).
-    #[arg(long, default_value_t = 0.2)]
-    pub alpha: f32,
-    /// Eq. 3 contrast γ in [-1, 1] (needs α > 0).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub gamma: f32,
-    /// diffuse, plastic, glossy, metal, brushed, mirror or glass.
-    #[arg(long, default_value = "plastic")]
-    pub material: String,
-    /// Base colour #rrggbb (sRGB); default: the mesh's own, else light grey.
-    #[arg(long)]
-    pub color: Option<String>,
-    /// Unwarped | warped side by side (Figure 9).
-    #[arg(long)]
-    pub compare: bool,
-    /// filmic or clamp.
-    #[arg(long, default_value = "filmic")]
-    pub tonemap: String,
-    #[command(flatten)]
-    pub quantize: QuantizeArgs,
 }
 
-/// Winnemöller quantization options.
+/// `lightwarp lines`.
 #[derive(Args, Debug)]
-pub struct QuantizeArgs {
-    /// Cartoon look: soft luminance quantization, bilateral abstraction, DoG edges.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub quantize: bool,
-    /// Luminance bins.
-    #[arg(long, default_value_t = 8)]
-    pub levels: u32,
-    /// Sharpness of the steps: flat regions,edges (3 is soft, 14 hard).
-    #[arg(long, default_value = "3,14")]
-    pub sharpness: String,
-    /// Bilateral abstraction iterations (0: none).
-    #[arg(long, default_value_t = 3)]
-    pub bilateral: u32,
-    /// No difference-of-Gaussians edges.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set, default_value_t = false)]
-    pub no_dog: bool,
-}
-
-impl QuantizeArgs {
-    /// The parameters, or `None` when quantization is off (unless `force`).
-    pub fn params(&self, force: bool) -> Result<Option<QuantizeParams>> {
-        if !(self.quantize || force) {
-            return Ok(None);
-        }
-        let [lo, hi] = parse_floats::<2>("sharpness", &self.sharpness)?;
-        let d = QuantizeParams::default();
-        let bilateral = (self.bilateral > 0).then(|| Bilateral {
-            iterations: self.bilateral,
-            edge_iterations: 1.min(self.bilateral),
-            ..d.bilateral.expect("default has one")
-        });
-        let q = QuantizeParams {
-            levels: self.levels,
-            sharpness: (lo, hi),
-            bilateral,
-            dog: if self.no_dog { None } else { d.dog },
-            ..d
-        };
-        q.check()?;
-        Ok(Some(q))
-    }
+pub struct LinesArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Output PNG or SVG.
+    #[arg(short, long, default_value = "lines.svg")]
+    pub output: PathBuf,
 }
 
 /// `lightwarp quantize`.
@@ -337,8 +246,6 @@ pub struct QuantizeFileArgs {
     /// Output PNG.
     #[arg(short, long, default_value = "cartoon.png")]
     pub output: PathBuf,
-    #[command(flatten)]
-    pub quantize: QuantizeArgs,
 }
 
 /// `lightwarp batch`.
@@ -362,15 +269,6 @@ pub struct BatchArgs {
     /// Output format: png or svg.
     #[arg(long, default_value = "png")]
     pub ext: String,
-    /// Picture size (normal images keep their own).
-    #[arg(long, default_value = "800x600")]
-    pub size: String,
-    /// How normal images encode normals: auto, linear, srgb or signed.
-    #[arg(long, default_value = "auto")]
-    pub normal_encoding: String,
-    /// Green channel of normal images: auto, up (OpenGL) or down (DirectX).
-    #[arg(long, default_value = "auto")]
-    pub green: String,
     /// Render only the K-th of N slices of the job list (K/N, 1-based).
     #[arg(long)]
     pub shard: Option<String>,
@@ -402,12 +300,6 @@ pub struct TurntableArgs {
     /// Key overrides, as with render (repeatable).
     #[arg(long)]
     pub set: Vec<String>,
-    /// Picture size.
-    #[arg(long, default_value = "480x360")]
-    pub size: String,
-    /// Starting azimuth, degrees.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub azimuth: f32,
     /// No per-frame progress lines.
     #[arg(short, long)]
     pub quiet: bool,
@@ -420,16 +312,6 @@ pub struct StylesArgs {
     pub action: Option<String>,
     /// The preset to show.
     pub name: Option<String>,
-}
-
-/// `lightwarp lines`.
-#[derive(Args, Debug)]
-pub struct LinesArgs {
-    #[command(flatten)]
-    pub view: ViewArgs,
-    /// Output PNG or SVG.
-    #[arg(short, long, default_value = "lines.svg")]
-    pub output: PathBuf,
 }
 
 /// `lightwarp bench`.
@@ -449,200 +331,10 @@ pub struct BenchArgs {
     pub style: Option<String>,
 }
 
-/// Parses "auto" or a level count (0 to 4).
-pub fn parse_subdivide(s: &str) -> Result<Subdivide> {
-    match s {
-        "auto" => Ok(Subdivide::Auto),
-        n => match n.parse::<u32>() {
-            Ok(k) if k <= 4 => Ok(Subdivide::Levels(k)),
-            _ => Err(Error::Invalid(format!("--subdivide '{s}': expected auto or 0 to 4 levels"))),
-        },
-    }
-}
-
-/// Parses "WxH".
+/// Parses "WxH" (bench sizes).
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {
-    let bad = || Error::Invalid(format!("--size '{s}': expected WIDTHxHEIGHT, e.g. 800x600"));
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    Ok((w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?))
-}
-
-fn parse_floats<const N: usize>(name: &str, s: &str) -> Result<[f32; N]> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f32>())
-        .collect::<std::result::Result<_, _>>()
-        .map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))?;
-    v.try_into().map_err(|_| Error::Invalid(format!("--{name} '{s}': expected {N} comma-separated numbers")))
-}
-
-impl CameraArgs {
-    /// The camera the options describe.
-    pub fn spec(&self) -> Result<CameraSpec> {
-        let up_axis = match self.up_axis.to_ascii_lowercase().as_str() {
-            "y" => UpAxis::Y,
-            "z" => UpAxis::Z,
-            other => return Err(Error::Invalid(format!("--up-axis '{other}': expected y or z"))),
-        };
-        let look_at = match (&self.eye, &self.target, &self.up) {
-            (None, None, None) => None,
-            (Some(e), t, u) => Some((
-                Vec3::from(parse_floats::<3>("eye", e)?),
-                t.as_deref()
-                    .map(|t| parse_floats::<3>("target", t))
-                    .transpose()?
-                    .map(Vec3::from)
-                    .unwrap_or(Vec3::ZERO),
-                u.as_deref()
-                    .map(|u| parse_floats::<3>("up", u))
-                    .transpose()?
-                    .map(Vec3::from)
-                    .unwrap_or(Vec3::Y),
-            )),
-            _ => return Err(Error::Invalid("--target and --up need --eye".into())),
-        };
-        Ok(CameraSpec {
-            azimuth: self.azimuth,
-            elevation: self.elevation,
-            distance: self.distance,
-            fov_y: self.fov,
-            ortho: (self.ortho || self.ortho_height.is_some()).then_some(self.ortho_height),
-            up_axis,
-            look_at,
-        })
-    }
-}
-
-impl ViewArgs {
-    /// The view the options describe.
-    pub fn spec(&self) -> Result<ViewSpec> {
-        let importance = match (&self.importance, &self.focus) {
-            (Some(_), Some(_)) => {
-                return Err(Error::Invalid("--importance and --focus exclude each other".into()))
-            }
-            (Some(p), None) => Importance::Map(p.clone()),
-            (None, Some(f)) => Importance::Focus {
-                center: Vec2::from(parse_floats::<2>("focus", f)?),
-                radius: self.focus_radius,
-            },
-            (None, None) => Importance::Uniform,
-        };
-        if !(self.crease_angle >= 0.0 && self.crease_angle <= 180.0) {
-            return Err(Error::Invalid(format!(
-                "--crease-angle {} is out of range (0 to 180)",
-                self.crease_angle
-            )));
-        }
-        let image = self.normals.as_ref().map(|normals| -> Result<NormalImageSpec> {
-            Ok(NormalImageSpec {
-                normals: normals.clone(),
-                mask: self.mask.clone(),
-                albedo: self.albedo.clone(),
-                depth: self.depth.clone(),
-                encoding: self.normal_encoding.parse()?,
-                green: self.green.parse()?,
-            })
-        });
-        Ok(ViewSpec {
-            model: self.model.clone(),
-            image: image.transpose()?,
-            normals: if self.flat {
-                NormalMode::Flat
-            } else {
-                NormalMode::Auto { crease_angle: self.crease_angle }
-            },
-            subdivide: parse_subdivide(&self.subdivide)?,
-            camera: self.camera.spec()?,
-            size: parse_size(&self.size)?,
-            analysis: AnalysisParams {
-                scale: self.scale,
-                iterations: self.iterations,
-                importance,
-                ..Default::default()
-            },
-            device: self.analysis.parse::<AnalysisDevice>()?,
-            supersample: self.supersample,
-            background: self.background.parse::<Background>()?,
-            lines: self.line_overlay()?,
-        })
-    }
-
-    fn line_overlay(&self) -> Result<LineOverlay> {
-        let color = match self.line_color.parse::<Background>() {
-            Ok(Background::Color(c)) => c,
-            _ => {
-                return Err(Error::Invalid(format!(
-                    "--line-color '{}': expected #rrggbb, white or black",
-                    self.line_color
-                )))
-            }
-        };
-        if !(0.0..=180.0).contains(&self.line_crease_angle) {
-            return Err(Error::Invalid(format!(
-                "--line-crease-angle {} is out of range (0 to 180)",
-                self.line_crease_angle
-            )));
-        }
-        Ok(LineOverlay {
-            draw: self.lines,
-            params: LineParams { crease_angle: self.line_crease_angle, ..Default::default() },
-            style: LineStyle {
-                width: self.line_width,
-                color,
-                opacity: self.line_opacity,
-                ..Default::default()
-            },
-            svg: self.svg.clone(),
-        })
-    }
-}
-
-impl CurvatureArgs {
-    /// The job the options describe.
-    pub fn job(&self) -> Result<CurvatureJob> {
-        if !(self.range > 0.0 && self.range.is_finite()) {
-            return Err(Error::Invalid(format!("--range {} must be positive", self.range)));
-        }
-        let view = self.view.spec()?;
-        Ok(CurvatureJob {
-            style: CurvatureStyle { range: self.range, background: view.background, lines: !self.no_lines },
-            view,
-            output: self.output.clone(),
-            raw: self.raw.clone(),
-        })
-    }
-}
-
-/// Parses an sRGB "#rrggbb" colour into linear RGB.
-pub fn parse_color(s: &str) -> Result<Vec3> {
-    match s.parse::<Background>() {
-        Ok(Background::Color(c)) => Ok(Vec3::from(c.map(lightwarp::view::curvature::from_srgb8))),
-        _ => Err(Error::Invalid(format!("--color '{s}': expected #rrggbb, white or black"))),
-    }
-}
-
-impl RenderArgs {
-    /// The job the options describe.
-    pub fn job(&self) -> Result<RenderJob> {
-        Ok(RenderJob {
-            view: self.view.spec()?,
-            env: self.env.parse::<EnvSource>()?,
-            env_rotate: self.env_rotate,
-            exposure: self.exposure,
-            lights: self.lights,
-            alpha: self.alpha,
-            gamma: self.gamma,
-            material: Material::named(&self.material)?,
-            color: self.color.as_deref().map(parse_color).transpose()?,
-            compare: self.compare,
-            tonemap: self.tonemap.parse::<Tonemap>()?,
-            quantize: self.quantize.params(false)?,
-            output: self.output.clone(),
-        })
-    }
-}
-
-/// Parses the backend name.
-pub fn backend(s: &str) -> Result<BackendChoice> {
-    s.parse()
+    use lightwarp::settings::Value;
+    let size = lightwarp::settings::Size::parse(s)
+        .map_err(|tail| lightwarp::Error::Invalid(format!("--sizes '{s}'{tail}")))?;
+    Ok((size.0, size.1))
 }

@@ -1,27 +1,24 @@
-//! The `lightwarp` binary: parses arguments and calls the library. Exit codes: 0 success,
-//! 2 a usage, input or device error (one line on stderr naming the file and the problem).
+//! The `lightwarp` binary: the one command-line parse of the crate, then library calls.
+//! Exit codes come from the error's type: 0 success, 1 a batch that lost jobs, 2 a usage,
+//! input or device error (one line on stderr naming the file or option and the problem).
 
 mod args;
 
-use args::{Cli, Command};
-use clap::{CommandFactory, FromArgMatches};
-use lightwarp::{bench, pipeline, style, Engine, Result};
+use args::{Cli, Command, ViewArgs};
+use clap::{ArgMatches, CommandFactory, FromArgMatches};
+use lightwarp::settings::{Settings, Size, Verb};
+use lightwarp::{bench, pipeline, style, Engine, Input, Result};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     lightwarp::gpu::context::quiet_mesa_wsi();
-    let argv = match with_style(std::env::args().collect()) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("lightwarp: error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
-    let cli = match cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)) {
-        Ok(cli) => cli,
-        Err(e) => e.exit(),
-    };
+    let mut cmd = Cli::command();
+    for (name, verb) in args::SETTINGS_VERBS {
+        cmd = cmd.mut_subcommand(name, |c| c.args(args::settings_flags(verb)));
+    }
+    let matches = cmd.mut_subcommands(|c| c.args_override_self(true)).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     // Ctrl-C: no partial output (outputs only ever appear by rename), no stray temporary file.
     let _ = ctrlc::set_handler(|| {
         lightwarp::export::remove_pending();
@@ -32,60 +29,14 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default))
         .format_target(false)
         .init();
-    match run(&cli) {
+    let sub = matches.subcommand().map(|(_, m)| m).expect("clap requires a verb");
+    match run(&cli, sub) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("lightwarp: error: {e}");
-            // A batch that ran but lost jobs is 1; usage, input and device errors are 2.
-            let batch_failed =
-                matches!(cli.command, Command::Batch(_)) && e.to_string().contains("jobs failed");
-            ExitCode::from(if batch_failed { 1 } else { 2 })
+            ExitCode::from(e.exit_code())
         }
     }
-}
-
-/// Expands `--style NAME` into the preset's options, then `--set` overrides, placed right
-/// after the verb, so that options typed on the command line come last and win. A `render`
-/// with a preset for another verb (curvature, lines) runs that verb.
-fn with_style(argv: Vec<String>) -> Result<Vec<String>> {
-    let Some(v) = argv.iter().position(|a| style::VERBS.contains(&a.as_str())) else { return Ok(argv) };
-    let value_of = |name: &str| -> Vec<String> {
-        let mut out = Vec::new();
-        for (i, a) in argv.iter().enumerate().skip(v + 1) {
-            if a == name {
-                out.extend(argv.get(i + 1).cloned());
-            } else if let Some(x) = a.strip_prefix(&format!("{name}=")) {
-                out.push(x.to_string());
-            }
-        }
-        out
-    };
-    let styles = value_of("--style");
-    let sets = value_of("--set");
-    if styles.is_empty() && sets.is_empty() {
-        return Ok(argv);
-    }
-    let mut verb = argv[v].clone();
-    let mut inserted = Vec::new();
-    if let Some(name) = styles.last() {
-        let preset = style::load(name)?;
-        if preset.verb != verb {
-            if verb != "render" {
-                return Err(lightwarp::Error::Invalid(format!(
-                    "style '{}' is for `lightwarp {}`, not `{verb}`",
-                    preset.name, preset.verb
-                )));
-            }
-            verb = preset.verb.clone();
-        }
-        inserted.extend(preset.args());
-    }
-    inserted.extend(style::set_args(&sets)?);
-    let mut out: Vec<String> = argv[..v].to_vec();
-    out.push(verb);
-    out.extend(inserted);
-    out.extend(argv[v + 1..].iter().cloned());
-    Ok(out)
 }
 
 fn engine(cli: &Cli) -> Result<Engine> {
@@ -94,23 +45,36 @@ fn engine(cli: &Cli) -> Result<Engine> {
         // Software adapters compile shaders at the first frame: say so, or it looks like a hang.
         eprintln!("lightwarp: opening the GPU and preparing pipelines (the first frame compiles shaders)…");
     }
-    let engine = Engine::new(args::backend(&cli.backend)?)?;
+    let engine = Engine::new(cli.backend.parse()?)?;
     if cli.verbose {
         eprintln!("lightwarp: adapter {}", engine.gpu.describe());
     }
     Ok(engine)
 }
 
-fn run(cli: &Cli) -> Result<()> {
+/// One view job's files: the picture (and the raw buffers of a curvature view).
+struct Outputs {
+    output: PathBuf,
+    raw: Option<PathBuf>,
+}
+
+fn run(cli: &Cli, m: &ArgMatches) -> Result<()> {
     match &cli.command {
-        Command::Curvature(_) | Command::Render(_) | Command::Lines(_) => {
-            let engine = engine(cli)?;
-            render_verb(&engine, &cli.command, cli.verbose)
+        Command::Curvature(a) => {
+            let out = Outputs { output: a.output.clone(), raw: a.raw.clone() };
+            view_verb(cli, Verb::Curvature, &a.view, m, &out)
         }
-        Command::Batch(b) => batch(cli, b),
-        Command::Turntable(t) => turntable(cli, t),
+        Command::Render(a) => {
+            view_verb(cli, Verb::Render, &a.view, m, &Outputs { output: a.output.clone(), raw: None })
+        }
+        Command::Lines(a) => {
+            view_verb(cli, Verb::Lines, &a.view, m, &Outputs { output: a.output.clone(), raw: None })
+        }
+        Command::Batch(b) => batch(cli, b, m),
+        Command::Turntable(t) => turntable(cli, t, m),
         Command::Quantize(a) => {
-            let q = a.quantize.params(true)?.expect("forced");
+            let s = args::settings_for(Verb::Quantize, None, &[], &args::typed_flags(m, Verb::Quantize))?;
+            let q = s.quantize(true)?.expect("forced");
             let engine = engine(cli)?;
             pipeline::quantize_file(&engine, &a.input, &a.output, &q)
         }
@@ -138,69 +102,120 @@ fn run(cli: &Cli) -> Result<()> {
     }
 }
 
-/// The rendering verbs, on an engine that may serve many jobs.
-fn render_verb(engine: &Engine, command: &Command, verbose: bool) -> Result<()> {
-    match command {
-        Command::Curvature(a) => {
-            let job = a.job()?;
-            if verbose {
-                eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(engine));
-            }
-            pipeline::curvature(engine, &job)?;
-            if verbose {
-                eprintln!("lightwarp: wrote {}", job.output.display());
-            }
-            Ok(())
-        }
-        Command::Render(a) => {
-            let job = a.job()?;
-            for w in pipeline::render(engine, &job)? {
-                eprintln!("lightwarp: warning: {w}");
-            }
-            if verbose {
-                eprintln!("lightwarp: wrote {}", job.output.display());
-            }
-            Ok(())
-        }
-        Command::Lines(a) => pipeline::lines_only(engine, &a.view.spec()?, &a.output),
-        _ => Err(lightwarp::Error::Invalid("not a rendering verb".into())),
+/// The verb a style runs under `typed`: a `render` with a preset for another verb
+/// (curvature, lines) runs that verb; any other verb applies what of the style applies.
+fn effective_verb(typed: Verb, preset: Option<&style::Preset>) -> Verb {
+    match preset {
+        Some(p) if typed == Verb::Render => p.verb,
+        _ => typed,
     }
 }
 
-/// `lightwarp batch`: every job is parsed like a command line of its own (so styles and
-/// `--set` mean the same), on one shared engine: no shader is compiled twice.
-fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
+/// The typed settings flags that `verb` uses; the others are named once and ignored.
+fn flags_for(
+    m: &ArgMatches,
+    typed: Verb,
+    verb: Verb,
+) -> Vec<(&'static lightwarp::settings::Declared, String)> {
+    let (used, unused): (Vec<_>, Vec<_>) =
+        args::typed_flags(m, typed).into_iter().partition(|(o, _)| verb.uses(o));
+    if !unused.is_empty() {
+        let names: Vec<String> = unused.iter().map(|(o, _)| format!("--{}", o.flag)).collect();
+        log::warn!("{} do not apply to `{}` (ignored)", names.join(", "), verb.name());
+    }
+    used
+}
+
+/// curvature, render and lines: settings from style, `--set` and flags, then one job.
+fn view_verb(cli: &Cli, typed: Verb, view: &ViewArgs, m: &ArgMatches, out: &Outputs) -> Result<()> {
+    let preset = view.style.as_deref().map(style::load).transpose()?;
+    let verb = effective_verb(typed, preset.as_ref());
+    let settings = args::settings_for(verb, preset.as_ref(), &view.set, &flags_for(m, typed, verb))?;
+    let engine = engine(cli)?;
+    let job =
+        ViewJob { verb, input: view.input(), importance: view.importance.clone(), svg: view.svg.clone() };
+    job.run(&engine, &settings, out, cli.verbose)
+}
+
+/// One view of one input, as every verb and front end runs it.
+struct ViewJob {
+    verb: Verb,
+    input: Input,
+    importance: Option<PathBuf>,
+    svg: Option<PathBuf>,
+}
+
+impl ViewJob {
+    fn run(&self, engine: &Engine, s: &Settings, out: &Outputs, verbose: bool) -> Result<()> {
+        let view = s.view(&self.input, self.importance.clone(), self.svg.clone())?;
+        match self.verb {
+            Verb::Curvature => {
+                let job = s.curvature_job(view, out.output.clone(), out.raw.clone());
+                if verbose {
+                    eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(engine));
+                }
+                pipeline::curvature(engine, &job)?;
+            }
+            Verb::Render => {
+                for w in pipeline::render(engine, &s.render_job(view, out.output.clone())?)? {
+                    eprintln!("lightwarp: warning: {w}");
+                }
+            }
+            Verb::Lines => pipeline::lines_only(engine, &view, &out.output)?,
+            Verb::Quantize => unreachable!("quantize is not a view"),
+        }
+        if verbose {
+            eprintln!("lightwarp: wrote {}", out.output.display());
+        }
+        Ok(())
+    }
+}
+
+/// Settings of one style for batch and turntable: the preset, `--set`, the typed flags, and
+/// `size` where no `--size` was typed (these verbs have their own default size).
+fn job_settings(m: &ArgMatches, preset: &style::Preset, sets: &[String], size: Size) -> Result<Settings> {
+    let flags = flags_for(m, Verb::Render, preset.verb);
+    let mut s = args::settings_for(preset.verb, Some(preset), sets, &flags)?;
+    if !flags.iter().any(|(o, _)| o.flag == "size") {
+        s.image.size = size;
+    }
+    Ok(s)
+}
+
+/// `lightwarp batch`: every job's settings are made (and checked) before any work, then the
+/// jobs run on one shared engine: no shader is compiled twice.
+fn batch(cli: &Cli, b: &args::BatchArgs, m: &ArgMatches) -> Result<()> {
+    if !matches!(b.ext.as_str(), "png" | "svg") {
+        return Err(lightwarp::Error::Invalid(format!("--ext '{}': expected png or svg", b.ext)));
+    }
     let inputs = lightwarp::batch::inputs(&b.inputs, b.manifest.as_deref())?;
     let styles = if b.style.is_empty() { vec!["glossy".to_string()] } else { b.style.clone() };
-    for s in &styles {
-        style::load(s)?; // a bad style fails the batch before any work
+    let mut per_style = std::collections::HashMap::new();
+    for name in &styles {
+        let preset = style::load(name)?;
+        let settings = job_settings(m, &preset, &b.set, Size(800, 600))?;
+        per_style.insert(name.clone(), (preset.verb, settings));
     }
     let mut jobs = lightwarp::batch::jobs(&inputs, &styles, &b.outdir, &b.ext);
     if let Some(sh) = &b.shard {
         let (k, n) = lightwarp::batch::parse_shard(sh)?;
         jobs = lightwarp::batch::shard(jobs, k, n);
     }
-    std::fs::create_dir_all(&b.outdir).map_err(|e| lightwarp::Error::io(&b.outdir, e))?;
     let engine = engine(cli)?;
+    for (_, s) in per_style.values() {
+        engine.check_size(s.image.size.0, s.image.size.1)?;
+    }
+    std::fs::create_dir_all(&b.outdir).map_err(|e| lightwarp::Error::io(&b.outdir, e))?;
     let run_one = |job: &lightwarp::batch::BatchJob| -> Result<()> {
-        let mut extra = vec!["--size".to_string(), b.size.clone()];
-        for s in &b.set {
-            extra.extend(["--set".to_string(), s.clone()]);
-        }
+        let (verb, settings) = &per_style[&job.style];
         // Pictures are normal images, anything else a mesh.
-        let model = if lightwarp::batch::is_normal_image(&job.input) {
-            extra.extend(["--normals".to_string(), job.input.to_string_lossy().into_owned()]);
-            extra.extend([
-                "--normal-encoding".to_string(),
-                b.normal_encoding.clone(),
-                "--green".into(),
-                b.green.clone(),
-            ]);
-            None
+        let input = if lightwarp::batch::is_normal_image(&job.input) {
+            Input::NormalImage { normals: job.input.clone(), mask: None, albedo: None, depth: None }
         } else {
-            Some(job.input.as_path())
+            Input::Mesh(job.input.clone())
         };
-        render_one(&engine, model, &job.style, &job.output, &extra)
+        let view = ViewJob { verb: *verb, input, importance: None, svg: None };
+        view.run(&engine, settings, &Outputs { output: job.output.clone(), raw: None }, false)
     };
     let quiet = b.quiet;
     let progress = |i: usize, n: usize, o: &lightwarp::batch::Outcome| {
@@ -217,12 +232,9 @@ fn batch(cli: &Cli, b: &args::BatchArgs) -> Result<()> {
     let t = std::time::Instant::now();
     let outcomes = lightwarp::batch::run(&jobs, b.workers, &run_one, &progress);
     print!("{}", lightwarp::batch::summary(&outcomes, t.elapsed()));
-    if outcomes.iter().any(|o| o.result.is_err()) {
-        return Err(lightwarp::Error::Invalid(format!(
-            "{} of {} jobs failed",
-            outcomes.iter().filter(|o| o.result.is_err()).count(),
-            outcomes.len()
-        )));
+    let failed = outcomes.iter().filter(|o| o.result.is_err()).count();
+    if failed > 0 {
+        return Err(lightwarp::Error::JobsFailed { failed, total: outcomes.len() });
     }
     Ok(())
 }
@@ -267,49 +279,25 @@ impl Progress {
     }
 }
 
-/// One `render MODEL --style STYLE -o OUTPUT EXTRA…`, parsed as a command line (so a job
-/// means exactly what it would typed), run on a shared engine.
-fn render_one(
-    engine: &Engine,
-    model: Option<&std::path::Path>,
-    style_name: &str,
-    output: &std::path::Path,
-    extra: &[String],
-) -> Result<()> {
-    let mut argv: Vec<String> = ["lightwarp", "render"].map(String::from).to_vec();
-    argv.extend(model.map(|m| m.to_string_lossy().into_owned()));
-    argv.extend([
-        "--style".to_string(),
-        style_name.to_string(),
-        "-o".into(),
-        output.to_string_lossy().into_owned(),
-    ]);
-    argv.extend(extra.iter().cloned());
-    let argv = with_style(argv)?;
-    let cmd = Cli::command().mut_subcommands(|c| c.args_override_self(true));
-    let parsed = cmd.try_get_matches_from(argv).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| {
-        lightwarp::Error::Invalid(e.to_string().lines().next().unwrap_or("bad options").to_string())
-    })?;
-    render_verb(engine, &parsed.command, false)
-}
-
 /// `bench --style`: whole frames of a preset (mesh load, G-buffer, analysis, shading,
 /// stylize, lines, encoding and writing), median of `runs` after a warm-up, per size.
 fn bench_style(engine: &Engine, name: &str, sizes: &[(u32, u32)], runs: usize) -> Result<()> {
-    style::load(name)?;
+    let preset = style::load(name)?;
     let dir = std::env::temp_dir().join(format!("lightwarp-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| lightwarp::Error::io(&dir, e))?;
     println!(
         "adapter: {}\nstyle {name}, built-in bunny, median of {runs} frames after a warm-up",
         engine.gpu.describe()
     );
+    let job = ViewJob { verb: preset.verb, input: Input::BuiltIn, importance: None, svg: None };
     for &(w, h) in sizes {
-        let out = dir.join("frame.png");
-        let extra = vec!["--size".to_string(), format!("{w}x{h}")];
+        let mut settings = args::settings_for(preset.verb, Some(&preset), &[], &[])?;
+        settings.image.size = Size(w, h);
+        let out = Outputs { output: dir.join("frame.png"), raw: None };
         let mut times = Vec::new();
         for run in 0..=runs {
             let t = std::time::Instant::now();
-            render_one(engine, None, name, &out, &extra)?;
+            job.run(engine, &settings, &out, false)?;
             if run > 0 {
                 times.push(t.elapsed());
             }
@@ -323,22 +311,26 @@ fn bench_style(engine: &Engine, name: &str, sizes: &[(u32, u32)], runs: usize) -
 }
 
 /// `lightwarp turntable`: frames about the up axis, then the animation from them.
-fn turntable(cli: &Cli, t: &args::TurntableArgs) -> Result<()> {
+fn turntable(cli: &Cli, t: &args::TurntableArgs, m: &ArgMatches) -> Result<()> {
     if !(1..=3600).contains(&t.frames) {
         return Err(lightwarp::Error::Invalid(format!("--frames {} is out of range (1 to 3600)", t.frames)));
     }
     pipeline::check_output(&t.output, "png", &t.model.iter().map(|p| p.as_path()).collect::<Vec<_>>())?;
-    style::load(&t.style)?;
+    let preset = style::load(&t.style)?;
+    let mut settings = job_settings(m, &preset, &t.set, Size(480, 360))?;
+    // The turn starts at --azimuth (0 unless typed), whatever the style says.
+    let typed = args::typed_flags(m, Verb::Render);
+    let start = typed.iter().find(|(o, _)| o.flag == "azimuth").map_or(0.0, |_| settings.camera.azimuth);
     let engine = engine(cli)?;
+    let input = t.model.clone().map_or(Input::BuiltIn, Input::Mesh);
+    let job = ViewJob { verb: preset.verb, input, importance: None, svg: None };
     let stem = t.output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut frames = Vec::new();
     let bar = Progress::new(t.frames as usize, t.quiet);
     for i in 0..t.frames {
         let path = t.output.with_file_name(format!("{stem}_{:04}.png", i + 1));
-        let azimuth = t.azimuth + 360.0 * i as f32 / t.frames as f32;
-        let mut extra = vec!["--size".to_string(), t.size.clone(), format!("--azimuth={azimuth}")];
-        extra.extend(t.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]));
-        render_one(&engine, t.model.as_deref(), &t.style, &path, &extra)?;
+        settings.camera.azimuth = start + 360.0 * i as f32 / t.frames as f32;
+        job.run(&engine, &settings, &Outputs { output: path.clone(), raw: None }, false)?;
         bar.step(&format!("[{}/{}] {}", i + 1, t.frames, path.display()));
         frames.push(path);
     }
@@ -355,7 +347,7 @@ fn styles(a: &args::StylesArgs) -> Result<()> {
         (None, _) => {
             for p in style::list() {
                 match p {
-                    Ok(p) => println!("{:<14} {:<10} {}", p.name, p.verb, p.description),
+                    Ok(p) => println!("{:<14} {:<10} {}", p.name, p.verb.name(), p.description),
                     Err(e) => eprintln!("lightwarp: warning: {e}"),
                 }
             }

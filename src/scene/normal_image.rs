@@ -37,23 +37,6 @@ pub enum NormalEncoding {
     Signed,
 }
 
-impl std::str::FromStr for NormalEncoding {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        Ok(match s {
-            "auto" => Self::Auto,
-            "linear" => Self::Linear,
-            "srgb" => Self::Srgb,
-            "signed" => Self::Signed,
-            _ => {
-                return Err(Error::Invalid(format!(
-                    "--normal-encoding '{s}': expected auto, linear, srgb or signed"
-                )))
-            }
-        })
-    }
-}
-
 /// Which way the green channel points.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum GreenAxis {
@@ -66,18 +49,6 @@ pub enum GreenAxis {
     Up,
     /// Green is −y (DirectX, Unreal).
     Down,
-}
-
-impl std::str::FromStr for GreenAxis {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "auto" => Ok(Self::Auto),
-            "up" | "opengl" => Ok(Self::Up),
-            "down" | "directx" => Ok(Self::Down),
-            _ => Err(Error::Invalid(format!("--green '{s}': expected auto, up (OpenGL) or down (DirectX)"))),
-        }
-    }
 }
 
 /// What the user gives: the files and how to read them.

@@ -15,27 +15,6 @@ pub enum Background {
     Color([u8; 3]),
 }
 
-impl std::str::FromStr for Background {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> crate::Result<Self> {
-        let bad = || {
-            crate::Error::Invalid(format!(
-                "--background '{s}': expected transparent, white, black or #rrggbb"
-            ))
-        };
-        match s.to_ascii_lowercase().as_str() {
-            "transparent" | "none" => Ok(Background::Transparent),
-            "white" => Ok(Background::Color([255; 3])),
-            "black" => Ok(Background::Color([0; 3])),
-            hex if hex.len() == 7 && hex.starts_with('#') => {
-                let c = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).map_err(|_| bad());
-                Ok(Background::Color([c(1)?, c(3)?, c(5)?]))
-            }
-            _ => Err(bad()),
-        }
-    }
-}
-
 impl Background {
     /// The background as one sRGB pixel with alpha.
     pub fn rgba(self) -> [u8; 4] {

@@ -2,7 +2,6 @@
 
 use super::curvature::to_srgb8;
 use super::Background;
-use crate::error::{Error, Result};
 use crate::gbuffer::GBuffer;
 use image::RgbaImage;
 
@@ -14,17 +13,6 @@ pub enum Tonemap {
     Filmic,
     /// Clip at 1 (for exact, linear pictures).
     Clamp,
-}
-
-impl std::str::FromStr for Tonemap {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "filmic" => Ok(Tonemap::Filmic),
-            "clamp" => Ok(Tonemap::Clamp),
-            _ => Err(Error::Invalid(format!("--tonemap '{s}': expected filmic or clamp"))),
-        }
-    }
 }
 
 impl Tonemap {

@@ -1,0 +1,502 @@
+//! **settings**: every option of the pipeline, declared once.
+//!
+//! Each option is one line of the [`settings!`] table below: its section and key (the
+//! preset's `[section] key`), its type, its default, its range, its command-line flag and
+//! its one-line doc. From that line come the field of [`Settings`], the flag of every verb
+//! that takes the section (`cli`), preset and `--set` parsing and checking ([`crate::style`]),
+//! `styles show` and the key table of styles/README.md (checked by a test). Values are typed
+//! ([`Value`]); a range check is part of the declaration.
+//!
+//! Presets, `--set` and flags all land here, in that order (the last one wins), with no
+//! argument strings in between; [`Settings`] then makes the library's jobs
+//! ([`Settings::view`], [`Settings::render_job`], [`Settings::curvature_job`]).
+
+mod values;
+
+pub use values::{MaterialName, Rgb8, Sharpness, Size, Value};
+
+use crate::analysis::{AnalysisParams, Importance};
+use crate::lines::{LineParams, LineStyle};
+use crate::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
+use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImageSpec};
+use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
+use crate::shading::Material;
+use crate::stylize::quantize::{Bilateral, QuantizeParams};
+use crate::view::{Background, CurvatureStyle, Tonemap};
+use crate::{Error, Result};
+use glam::{Vec2, Vec3};
+use std::path::PathBuf;
+
+/// One declared option.
+pub struct Declared {
+    /// The section: the preset's `[table]`.
+    pub section: &'static str,
+    /// The key within the section.
+    pub key: &'static str,
+    /// The command-line flag, without the dashes.
+    pub flag: &'static str,
+    /// One line on what it does.
+    pub doc: &'static str,
+    /// What a value must look like (for messages and the key table).
+    pub expects: &'static str,
+    /// The valid range of a number, inclusive.
+    pub range: Option<(f64, f64)>,
+    /// A flag that may stand alone (`--flat` means `--flat=true`).
+    pub is_bool: bool,
+    /// Sets the option from a value; the error is the tail of a message that starts with
+    /// the name and the value as the user wrote them (" is out of range (0 to 4)").
+    pub set: fn(&mut Settings, &toml::Value) -> std::result::Result<(), String>,
+    /// The option's value as TOML.
+    pub get: fn(&Settings) -> Option<toml::Value>,
+}
+
+impl Declared {
+    /// `section.key`.
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
+}
+
+/// Checks a number against an option's range; the error is a message tail.
+fn in_range<T: Value>(x: &T, range: Option<(f64, f64)>) -> std::result::Result<(), String> {
+    match (x.number(), range) {
+        (Some(v), Some((lo, hi))) if !(v >= lo && v <= hi) => Err(format!(" is out of range ({lo} to {hi})")),
+        _ => Ok(()),
+    }
+}
+
+macro_rules! settings {
+    ($(
+        $(#[doc = $sdoc:literal])*
+        $section:ident : $Section:ident {
+            $( $field:ident : $ty:ty = $default:expr $(, $lo:literal ..= $hi:literal)? ; $flag:literal, $doc:literal; )*
+        }
+    )*) => {
+        $(
+            $(#[doc = $sdoc])*
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct $Section {
+                $( #[doc = $doc] pub $field: $ty, )*
+            }
+
+            impl Default for $Section {
+                fn default() -> Self {
+                    $Section { $( $field: $default, )* }
+                }
+            }
+        )*
+
+        /// Every setting of the pipeline, by section.
+        #[derive(Clone, Debug, Default, PartialEq)]
+        pub struct Settings {
+            $( $(#[doc = $sdoc])* pub $section: $Section, )*
+        }
+
+        /// Every option, in declaration order.
+        pub static OPTIONS: &[Declared] = &[ $( $( Declared {
+            section: stringify!($section),
+            key: stringify!($field),
+            flag: $flag,
+            doc: $doc,
+            expects: <$ty as Value>::EXPECTS,
+            range: settings!(@range $($lo, $hi)?),
+            is_bool: <$ty as Value>::IS_BOOL,
+            set: |s: &mut Settings, v: &toml::Value| {
+                let x = <$ty as Value>::from_toml(v)?;
+                in_range(&x, settings!(@range $($lo, $hi)?))?;
+                s.$section.$field = x;
+                Ok(())
+            },
+            get: |s: &Settings| s.$section.$field.to_toml(),
+        }, )* )* ];
+    };
+    (@range) => { None };
+    (@range $lo:literal, $hi:literal) => { Some(($lo as f64, $hi as f64)) };
+}
+
+settings! {
+    /// The picture.
+    image: ImageSettings {
+        size: Size = Size(800, 600); "size", "Image size WxH (normal images keep their own)";
+        supersample: u32 = 2, 1 ..= 4; "supersample", "Anti-aliasing: samples per pixel along each axis";
+        background: Background = Background::Transparent; "background", "What lies behind the object";
+    }
+    /// The camera.
+    camera: CameraSettings {
+        azimuth: f32 = 0.0, -360 ..= 360; "azimuth", "Orbit angle about the up axis, degrees";
+        elevation: f32 = 0.0, -90 ..= 90; "elevation", "Angle above the horizon, degrees";
+        distance: f32 = 1.0, 0.01 ..= 100; "distance", "Distance, as a factor of the distance that fits the model";
+        fov: f32 = 30.0, 0.5 ..= 170; "fov", "Vertical field of view, degrees";
+        ortho: bool = false; "ortho", "Orthographic projection";
+        ortho_height: Option<f32> = None, 1e-9 ..= 1e9; "ortho-height", "World units spanning the image height (implies --ortho)";
+        up_axis: UpAxis = UpAxis::Y; "up-axis", "The model's up axis: y or z";
+        eye: Option<Vec3> = None; "eye", "Explicit eye position X,Y,Z (with --target and --up)";
+        target: Option<Vec3> = None; "target", "Explicit target X,Y,Z (needs --eye)";
+        up: Option<Vec3> = None; "up", "Explicit up vector X,Y,Z (needs --eye)";
+    }
+    /// The mesh: normals and subdivision.
+    scene: SceneSettings {
+        subdivide: Subdivide = Subdivide::Auto; "subdivide", "Loop subdivision levels (0 to 4), or auto (coarse meshes up to ~100k triangles)";
+        crease_angle: f32 = 60.0, 0 ..= 180; "crease-angle", "Mesh edges sharper than this (degrees) stay creases";
+        flat: bool = false; "flat", "Face normals instead of smooth ones (no subdivision)";
+    }
+    /// How normal images are read.
+    normal_image: NormalImageSettings {
+        encoding: NormalEncoding = NormalEncoding::Auto; "normal-encoding", "How normal images encode normals: auto, linear (n/2 + 1/2), srgb or signed";
+        green: GreenAxis = GreenAxis::Auto; "green", "Green channel of normal images: auto (from the normals' curl), up (OpenGL) or down (DirectX)";
+    }
+    /// The shape descriptor.
+    analysis: AnalysisSettings {
+        scale: f32 = 0.005, 0 ..= 0.1; "scale", "Feature scale: the diffusion's blur radius as a fraction of the image height";
+        iterations: Option<u32> = None, 0 ..= 10000; "iterations", "Diffusion iterations (overrides --scale)";
+        device: AnalysisDevice = AnalysisDevice::Auto; "analysis", "Where the analysis and quantization run: auto (the CPU twin on software adapters), gpu or cpu";
+        focus: Option<Vec2> = None; "focus", "Keep fine detail around X,Y (fractions of width and height, 0,0 top left)";
+        focus_radius: f32 = 0.25, 0.001 ..= 10; "focus-radius", "Radius of the focus, as a fraction of the image height";
+    }
+    /// Light warping (Section 5).
+    warping: WarpingSettings {
+        alpha: f32 = 0.2, 0 ..= 100; "alpha", "Warp magnitude α (0 turns warping off; curvatures are per image height)";
+    }
+    /// Environment lighting and materials (Eq. 2).
+    shading: ShadingSettings {
+        env: EnvSource = EnvSource::Studio; "env", "Environment: studio, sky, or an equirectangular .hdr / .exr file";
+        env_rotate: f32 = 0.0, -360 ..= 360; "env-rotate", "Turn the environment about the up axis, degrees";
+        exposure: f32 = 0.0, -30 ..= 30; "exposure", "Exposure in stops";
+        lights: usize = 54, 1 ..= 4096; "lights", "Pre-sampled environment lights (median cut)";
+        material: MaterialName = MaterialName::default(); "material", "diffuse, plastic, glossy, metal, brushed, mirror or glass";
+        color: Option<Rgb8> = None; "color", "Base colour #rrggbb (sRGB); default: the mesh's own, else light grey";
+        tonemap: Tonemap = Tonemap::Filmic; "tonemap", "filmic or clamp";
+        compare: bool = false; "compare", "Unwarped | warped side by side (Figure 9)";
+    }
+    /// Contrast (Eq. 3) and cartoon quantization (Winnemöller et al. 2006).
+    stylize: StylizeSettings {
+        gamma: f32 = 0.0, -1 ..= 1; "gamma", "Eq. 3 contrast γ in [-1, 1] (needs α > 0)";
+        quantize: bool = false; "quantize", "Cartoon look: soft luminance quantization, bilateral abstraction, DoG edges";
+        levels: u32 = 8, 2 ..= 64; "levels", "Luminance bins";
+        sharpness: Sharpness = Sharpness(3.0, 14.0); "sharpness", "Sharpness of the steps: flat regions,edges (3 is soft, 14 hard)";
+        bilateral: u32 = 3, 0 ..= 16; "bilateral", "Bilateral abstraction iterations (0: none)";
+        no_dog: bool = false; "no-dog", "No difference-of-Gaussians edges";
+    }
+    /// Silhouette and crease lines.
+    lines: LinesSettings {
+        enabled: bool = false; "lines", "Stroke silhouette and crease lines over the picture";
+        width: f32 = 1.6, 0.01 ..= 100; "line-width", "Silhouette line width in pixels (creases are 0.7 of it)";
+        color: Rgb8 = Rgb8([0, 0, 0]); "line-color", "Line colour: #rrggbb, white or black";
+        opacity: f32 = 1.0, 0 ..= 1; "line-opacity", "Line opacity, 0 to 1";
+        taper: f32 = 0.0, 0 ..= 1; "line-taper", "Taper line width with depth, 0 to 1 (the farthest lines get 1 - taper of the width)";
+        crease_angle: f32 = 40.0, 0 ..= 180; "line-crease-angle", "Normals turning by more than this (degrees) between pixels draw a crease line";
+    }
+    /// The curvature illustration.
+    curvature: CurvatureSettings {
+        range: f32 = 8.0, 1e-6 ..= 1e6; "range", "|H| (per image height) at about three quarters of the colour scale";
+        no_lines: bool = false; "no-lines", "No black silhouettes and creases";
+    }
+}
+
+/// The pipeline's verbs that settings drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verb {
+    /// Warped lighting.
+    Render,
+    /// The curvature illustration.
+    Curvature,
+    /// Lines only.
+    Lines,
+    /// Quantize a picture.
+    Quantize,
+}
+
+impl Verb {
+    /// Every verb a preset can name.
+    pub const PRESET_VERBS: [Verb; 3] = [Verb::Render, Verb::Curvature, Verb::Lines];
+
+    /// The verb's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verb::Render => "render",
+            Verb::Curvature => "curvature",
+            Verb::Lines => "lines",
+            Verb::Quantize => "quantize",
+        }
+    }
+
+    /// The verb called `name`.
+    pub fn named(name: &str) -> Option<Verb> {
+        [Verb::Render, Verb::Curvature, Verb::Lines, Verb::Quantize].into_iter().find(|v| v.name() == name)
+    }
+
+    /// The sections whose settings this verb uses.
+    pub fn sections(self) -> &'static [&'static str] {
+        const VIEW: [&str; 6] = ["image", "camera", "scene", "normal_image", "analysis", "lines"];
+        match self {
+            Verb::Render => &[
+                "image",
+                "camera",
+                "scene",
+                "normal_image",
+                "analysis",
+                "lines",
+                "warping",
+                "shading",
+                "stylize",
+            ],
+            Verb::Curvature => {
+                &["image", "camera", "scene", "normal_image", "analysis", "lines", "curvature"]
+            }
+            Verb::Lines => &VIEW,
+            Verb::Quantize => &["stylize"],
+        }
+    }
+
+    /// Whether this verb uses `option`.
+    pub fn uses(self, option: &Declared) -> bool {
+        self.sections().contains(&option.section)
+    }
+}
+
+/// The option called `section.key`.
+pub fn option(name: &str) -> Option<&'static Declared> {
+    OPTIONS.iter().find(|o| o.name() == name)
+}
+
+/// The option with command-line flag `flag` (no dashes).
+pub fn by_flag(flag: &str) -> Option<&'static Declared> {
+    OPTIONS.iter().find(|o| o.flag == flag)
+}
+
+/// Text as a TOML value, as `--set` reads it: a TOML literal where it is one, else a
+/// string (so `--set shading.material=glossy` needs no quotes).
+pub fn toml_value(text: &str) -> toml::Value {
+    format!("v = {}", text.trim())
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| t.get("v").cloned())
+        .unwrap_or_else(|| toml::Value::String(text.trim().to_string()))
+}
+
+impl Settings {
+    /// Sets `section.key` from `value`; errors name the key and the value as written.
+    pub fn set(&mut self, name: &str, value: &toml::Value) -> Result<()> {
+        let o = option(name).ok_or_else(|| Error::Invalid(unknown_key(name)))?;
+        (o.set)(self, value).map_err(|tail| Error::Invalid(format!("{name} = {}{tail}", shown(value))))
+    }
+
+    /// Sets an option from its flag's text; errors name the flag.
+    pub fn set_flag(&mut self, o: &Declared, text: &str) -> Result<()> {
+        (o.set)(self, &toml::Value::String(text.to_string()))
+            .map_err(|tail| Error::Invalid(format!("--{} {text}{tail}", o.flag)))
+    }
+
+    /// Applies `--set table.key=value` overrides.
+    pub fn apply_sets(&mut self, sets: &[String]) -> Result<()> {
+        for s in sets {
+            let (k, v) = s
+                .split_once('=')
+                .filter(|(k, _)| k.contains('.'))
+                .ok_or_else(|| Error::Invalid(format!("--set '{s}': expected table.key=value")))?;
+            self.set(k.trim(), &toml_value(v)).map_err(|e| Error::Invalid(format!("--set '{s}': {e}")))?;
+        }
+        Ok(())
+    }
+
+    /// The options whose value differs from the default, as `(section.key, value)`.
+    pub fn changed(&self) -> Vec<(String, toml::Value)> {
+        let d = Settings::default();
+        OPTIONS
+            .iter()
+            .filter_map(|o| Some((o.name(), (o.get)(self)?)).filter(|(_, v)| Some(v) != (o.get)(&d).as_ref()))
+            .collect()
+    }
+
+    /// The camera the settings describe.
+    pub fn camera(&self) -> Result<CameraSpec> {
+        let c = &self.camera;
+        let look_at = match (c.eye, c.target, c.up) {
+            (None, None, None) => None,
+            (Some(e), t, u) => Some((e, t.unwrap_or(Vec3::ZERO), u.unwrap_or(Vec3::Y))),
+            _ => return Err(Error::Invalid("--target and --up need --eye".into())),
+        };
+        Ok(CameraSpec {
+            azimuth: c.azimuth,
+            elevation: c.elevation,
+            distance: c.distance,
+            fov_y: c.fov,
+            ortho: (c.ortho || c.ortho_height.is_some()).then_some(c.ortho_height),
+            up_axis: c.up_axis,
+            look_at,
+        })
+    }
+
+    /// The view of `input` the settings describe; `importance` is an importance map, `svg`
+    /// a file for the lines beside the picture.
+    pub fn view(&self, input: &Input, importance: Option<PathBuf>, svg: Option<PathBuf>) -> Result<ViewSpec> {
+        let a = &self.analysis;
+        let importance = match (importance, a.focus) {
+            (Some(_), Some(_)) => {
+                return Err(Error::Invalid("--importance and --focus exclude each other".into()))
+            }
+            (Some(p), None) => Importance::Map(p),
+            (None, Some(center)) => Importance::Focus { center, radius: a.focus_radius },
+            (None, None) => Importance::Uniform,
+        };
+        let (model, image) = match input {
+            Input::BuiltIn => (None, None),
+            Input::Mesh(p) => (Some(p.clone()), None),
+            Input::NormalImage { normals, mask, albedo, depth } => (
+                None,
+                Some(NormalImageSpec {
+                    normals: normals.clone(),
+                    mask: mask.clone(),
+                    albedo: albedo.clone(),
+                    depth: depth.clone(),
+                    encoding: self.normal_image.encoding,
+                    green: self.normal_image.green,
+                }),
+            ),
+        };
+        let l = &self.lines;
+        Ok(ViewSpec {
+            model,
+            image,
+            normals: if self.scene.flat {
+                NormalMode::Flat
+            } else {
+                NormalMode::Auto { crease_angle: self.scene.crease_angle }
+            },
+            subdivide: self.scene.subdivide,
+            camera: self.camera()?,
+            size: (self.image.size.0, self.image.size.1),
+            analysis: AnalysisParams {
+                scale: a.scale,
+                iterations: a.iterations,
+                importance,
+                ..Default::default()
+            },
+            device: a.device,
+            supersample: self.image.supersample,
+            background: self.image.background,
+            lines: LineOverlay {
+                draw: l.enabled,
+                params: LineParams { crease_angle: l.crease_angle, ..Default::default() },
+                style: LineStyle {
+                    width: l.width,
+                    color: l.color.0,
+                    opacity: l.opacity,
+                    taper: l.taper,
+                    ..Default::default()
+                },
+                svg,
+            },
+        })
+    }
+
+    /// The quantization the settings describe (`force`: even with `quantize` off).
+    pub fn quantize(&self, force: bool) -> Result<Option<QuantizeParams>> {
+        let s = &self.stylize;
+        if !(s.quantize || force) {
+            return Ok(None);
+        }
+        let d = QuantizeParams::default();
+        let bilateral = (s.bilateral > 0).then(|| Bilateral {
+            iterations: s.bilateral,
+            edge_iterations: 1.min(s.bilateral),
+            ..d.bilateral.expect("default has one")
+        });
+        let q = QuantizeParams {
+            levels: s.levels,
+            sharpness: (s.sharpness.0, s.sharpness.1),
+            bilateral,
+            dog: if s.no_dog { None } else { d.dog },
+            ..d
+        };
+        q.check()?;
+        Ok(Some(q))
+    }
+
+    /// A warped-lighting render of `view` into `output`.
+    pub fn render_job(&self, view: ViewSpec, output: PathBuf) -> Result<RenderJob> {
+        let s = &self.shading;
+        Ok(RenderJob {
+            view,
+            env: s.env.clone(),
+            env_rotate: s.env_rotate,
+            exposure: s.exposure,
+            lights: s.lights,
+            alpha: self.warping.alpha,
+            gamma: self.stylize.gamma,
+            material: Material::named(&s.material.0)?,
+            color: s.color.map(Rgb8::linear),
+            compare: s.compare,
+            tonemap: s.tonemap,
+            quantize: self.quantize(false)?,
+            output,
+        })
+    }
+
+    /// A curvature illustration of `view` into `output` (and the raw buffers into `raw`).
+    pub fn curvature_job(&self, view: ViewSpec, output: PathBuf, raw: Option<PathBuf>) -> CurvatureJob {
+        let c = &self.curvature;
+        CurvatureJob {
+            style: CurvatureStyle { range: c.range, background: view.background, lines: !c.no_lines },
+            view,
+            output,
+            raw,
+        }
+    }
+}
+
+/// What a view shows.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Input {
+    /// The built-in bunny.
+    BuiltIn,
+    /// A mesh file.
+    Mesh(PathBuf),
+    /// A normal image with its optional companions.
+    NormalImage {
+        /// The normals.
+        normals: PathBuf,
+        /// Surface mask (white = surface).
+        mask: Option<PathBuf>,
+        /// Base colour.
+        albedo: Option<PathBuf>,
+        /// Linear depth in image heights.
+        depth: Option<PathBuf>,
+    },
+}
+
+/// "unknown key 'table.key' (valid in [table]: …)" or "unknown table [t]".
+pub fn unknown_key(name: &str) -> String {
+    let table = name.split('.').next().unwrap_or("");
+    let valid: Vec<&str> = OPTIONS.iter().filter(|o| o.section == table).map(|o| o.key).collect();
+    if valid.is_empty() {
+        format!("unknown table [{table}]")
+    } else {
+        format!("unknown key '{name}' (valid in [{table}]: {})", valid.join(", "))
+    }
+}
+
+/// A TOML value as a user wrote it: strings without quotes.
+fn shown(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The key table of styles/README.md, made from the declarations: key, flag, type and
+/// range, default, meaning (one Markdown row an option).
+pub fn key_table() -> String {
+    let defaults = Settings::default();
+    let mut out = String::from("| key | option | type, range | default | meaning |\n|---|---|---|---|---|\n");
+    for o in OPTIONS {
+        let kind = match o.range {
+            Some((lo, hi)) => format!("{}, {lo} to {hi}", o.expects),
+            None => o.expects.to_string(),
+        };
+        let default = (o.get)(&defaults).map_or("unset".to_string(), |v| v.to_string());
+        let doc = o.doc.replace('|', "\\|");
+        out.push_str(&format!("| `{}` | `--{}` | {kind} | {default} | {doc} |\n", o.name(), o.flag));
+    }
+    out
+}
