@@ -318,9 +318,7 @@ fn turntable(cli: &Cli, t: &args::TurntableArgs, m: &ArgMatches) -> Result<()> {
     pipeline::check_output(&t.output, "png", &t.model.iter().map(|p| p.as_path()).collect::<Vec<_>>())?;
     let preset = style::load(&t.style)?;
     let mut settings = job_settings(m, &preset, &t.set, Size(480, 360))?;
-    // The turn starts at --azimuth (0 unless typed), whatever the style says.
-    let typed = args::typed_flags(m, Verb::Render);
-    let start = typed.iter().find(|(o, _)| o.flag == "azimuth").map_or(0.0, |_| settings.camera.azimuth);
+    let start = settings.camera.azimuth;
     let engine = engine(cli)?;
     let input = t.model.clone().map_or(Input::BuiltIn, Input::Mesh);
     let job = ViewJob { verb: preset.verb, input, importance: None, svg: None };

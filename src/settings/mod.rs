@@ -121,10 +121,11 @@ settings! {
         supersample: u32 = 2, 1 ..= 4; "supersample", "Anti-aliasing: samples per pixel along each axis";
         background: Background = Background::Transparent; "background", "What lies behind the object";
     }
-    /// The camera.
+    /// The camera. The default is a three-quarter view from the front right and slightly
+    /// above, as thumbnails are taken (Blender's default camera sits there too).
     camera: CameraSettings {
-        azimuth: f32 = 0.0, -360 ..= 360; "azimuth", "Orbit angle about the up axis, degrees";
-        elevation: f32 = 0.0, -90 ..= 90; "elevation", "Angle above the horizon, degrees";
+        azimuth: f32 = 30.0, -360 ..= 360; "azimuth", "Orbit angle about the up axis, degrees (0 looks at the model's front, +z; positive turns the eye to +x)";
+        elevation: f32 = 20.0, -90 ..= 90; "elevation", "Angle above the horizon, degrees";
         distance: f32 = 1.0, 0.01 ..= 100; "distance", "Distance, as a factor of the distance that fits the model";
         fov: f32 = 30.0, 0.5 ..= 170; "fov", "Vertical field of view, degrees";
         ortho: bool = false; "ortho", "Orthographic projection";
