@@ -77,7 +77,7 @@ fn curvature_writes_raw_channels() {
     }
     let dir = tempfile::tempdir().unwrap();
     let (png, exr) = (dir.path().join("b.png"), dir.path().join("b.exr"));
-    for backend in ["vulkan", "gl"] {
+    for backend in common::backends("curvature_writes_raw_channels") {
         let out = lightwarp(&[
             "curvature",
             &data("bunny.obj"),

@@ -59,13 +59,7 @@ fn every_verb_and_preset_renders_as_recorded() {
     let dir = tempfile::tempdir().unwrap();
     let mut exact = 0;
     let mut compared = 0;
-    for (found, backend) in [("Vulkan", "vulkan"), ("Gl", "gl")] {
-        if !common::engines().iter().any(|e| common::name(e) == found) {
-            eprintln!(
-                "note: no {backend} adapter, every_verb_and_preset_renders_as_recorded skipped on {backend}"
-            );
-            continue;
-        }
+    for backend in common::backends("every_verb_and_preset_renders_as_recorded") {
         for (name, args) in cases() {
             let png = dir.path().join(format!("{name}-{backend}.png"));
             let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))

@@ -24,8 +24,10 @@ fn main() -> ExitCode {
         lightwarp::export::remove_pending();
         std::process::exit(130);
     });
-    // RUST_LOG picks what is logged; -v means info from lightwarp.
-    let default = if cli.verbose { "lightwarp=info" } else { "warn" };
+    // RUST_LOG picks what is logged; by default only lightwarp's own warnings (-v: info),
+    // not what drivers say through wgpu (a GL-only machine's Vulkan loader complains that
+    // it found no driver on every run).
+    let default = if cli.verbose { "lightwarp=info" } else { "lightwarp=warn" };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default))
         .format_target(false)
         .init();

@@ -25,6 +25,23 @@ pub fn engines() -> &'static [Engine] {
     })
 }
 
+/// The `--backend` names of the backends that have an adapter here; each missing one is
+/// named as skipped for `test` (with LIGHTWARP_REQUIRE_GPU, [`engines`] fails instead).
+pub fn backends(test: &str) -> Vec<&'static str> {
+    let have: Vec<String> = engines().iter().map(name).collect();
+    [("Vulkan", "vulkan"), ("Gl", "gl")]
+        .into_iter()
+        .filter(|(found, flag)| {
+            let ok = have.iter().any(|h| h == found);
+            if !ok {
+                eprintln!("note: no {found} adapter, {test} skipped on {flag}");
+            }
+            ok
+        })
+        .map(|(_, flag)| flag)
+        .collect()
+}
+
 /// Name of an engine's backend for assertion messages.
 pub fn name(e: &Engine) -> String {
     format!("{:?}", e.gpu.info.backend)
