@@ -77,6 +77,9 @@ pub struct PreparedMesh {
     pub mesh: GpuMesh,
     /// The vertices faces use, for camera framing.
     pub points: Vec<glam::Vec3>,
+    /// The mesh it came from when that was in memory: held, so that its address (the cache
+    /// key) cannot name another mesh while this one is cached.
+    pub source: Option<Arc<crate::scene::Mesh>>,
 }
 
 impl Engine {

@@ -49,4 +49,5 @@ pub use engine::Engine;
 pub use error::{Error, Result};
 pub use gbuffer::GBuffer;
 pub use gpu::{BackendChoice, Gpu};
-pub use settings::{Input, Settings, Verb};
+pub use pipeline::{Extras, Frame, Input};
+pub use settings::{Settings, Verb};

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
-use crate::scene::normal_image::{NormalImage, NormalImageSpec};
+use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
 use crate::shading::shade::{GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
@@ -58,10 +58,12 @@ impl AnalysisDevice {
 /// What every rendering verb shares: the model, the camera, the image and the descriptor.
 #[derive(Clone, Debug)]
 pub struct ViewSpec {
-    /// Mesh file; `None` renders the built-in bunny (unless `image` is given).
-    pub model: Option<PathBuf>,
-    /// A normal image instead of a mesh; it sets the picture size.
-    pub image: Option<NormalImageSpec>,
+    /// What the view shows: a mesh or a normal image, from a file or from memory.
+    pub input: Input,
+    /// How a normal image file encodes its normals.
+    pub encoding: NormalEncoding,
+    /// Which way a normal image file's green channel points.
+    pub green: GreenAxis,
     /// How normals are made.
     pub normals: NormalMode,
     /// Loop subdivision of the mesh before rendering (creases kept).
@@ -82,6 +84,48 @@ pub struct ViewSpec {
     pub lines: LineOverlay,
 }
 
+/// What a view shows.
+#[derive(Clone, Debug)]
+pub enum Input {
+    /// The built-in bunny.
+    BuiltIn,
+    /// A mesh file.
+    Mesh(PathBuf),
+    /// A mesh in memory (see [`crate::scene::mesh::IndexedMesh::into_mesh`] to make one from
+    /// arrays); the engine keeps the last one prepared, like a file.
+    MeshData(Arc<Mesh>),
+    /// A normal image file with its optional companions.
+    NormalImage {
+        /// The normals.
+        normals: PathBuf,
+        /// Surface mask (white = surface).
+        mask: Option<PathBuf>,
+        /// Base colour.
+        albedo: Option<PathBuf>,
+        /// Linear depth in image heights.
+        depth: Option<PathBuf>,
+    },
+    /// A decoded normal image in memory; it sets the picture size.
+    NormalImageData(Arc<NormalImage>),
+}
+
+impl Input {
+    /// The files the input reads (no output may replace them).
+    fn files(&self) -> Vec<&Path> {
+        match self {
+            Input::Mesh(p) => vec![p.as_path()],
+            Input::NormalImage { normals, mask, albedo, depth } => {
+                [Some(normals), mask.as_ref(), albedo.as_ref(), depth.as_ref()]
+                    .into_iter()
+                    .flatten()
+                    .map(|p| p.as_path())
+                    .collect()
+            }
+            _ => vec![],
+        }
+    }
+}
+
 /// Vector lines over the picture, and/or beside it as SVG.
 #[derive(Clone, Debug, Default)]
 pub struct LineOverlay {
@@ -95,17 +139,13 @@ pub struct LineOverlay {
     pub svg: Option<PathBuf>,
 }
 
-/// A curvature illustration: the descriptor of one view, as a picture and optionally raw.
+/// A curvature illustration: the descriptor of one view as a picture.
 #[derive(Clone, Debug)]
 pub struct CurvatureJob {
     /// Model, camera, image, descriptor.
     pub view: ViewSpec,
     /// Picture settings.
     pub style: CurvatureStyle,
-    /// The PNG.
-    pub output: PathBuf,
-    /// Optional float EXR of every buffer.
-    pub raw: Option<PathBuf>,
 }
 
 /// Where the lighting comes from.
@@ -146,8 +186,6 @@ pub struct RenderJob {
     pub tonemap: Tonemap,
     /// Cartoon quantization of the shaded picture (Figure 10, bottom).
     pub quantize: Option<QuantizeParams>,
-    /// The PNG.
-    pub output: PathBuf,
 }
 
 /// Loads a mesh by extension (see [`crate::scene::formats`]).
@@ -201,11 +239,7 @@ impl ViewSpec {
     /// Everything that can be checked before any work: outputs, parameters, sizes.
     /// `more_inputs` are the job's own inputs (an environment map) that no output may replace.
     fn check(&self, engine: &Engine, outputs: &[(&Path, &str)], more_inputs: &[&Path]) -> Result<()> {
-        if self.model.is_some() && self.image.is_some() {
-            return Err(Error::Invalid("give a mesh or --normals, not both".into()));
-        }
-        let mut inputs: Vec<&Path> = self.model.iter().map(|p| p.as_path()).collect();
-        inputs.extend(self.image.iter().flat_map(NormalImageSpec::files));
+        let mut inputs = self.input.files();
         inputs.extend_from_slice(more_inputs);
         if let crate::Importance::Map(p) = &self.analysis.importance {
             inputs.push(p);
@@ -216,6 +250,11 @@ impl ViewSpec {
         if let Some(svg) = &self.lines.svg {
             check_output(svg, "svg", &inputs)?;
         }
+        self.check_params(engine)
+    }
+
+    /// The parameters and sizes (what a frame in memory needs checked).
+    fn check_params(&self, engine: &Engine) -> Result<()> {
         self.lines.style.check()?;
         self.analysis.check()?;
         let k = self.supersample;
@@ -227,11 +266,31 @@ impl ViewSpec {
         engine.check_size(w * k, h * k)
     }
 
+    /// The spec of a normal image file input.
+    fn image_spec(&self) -> Option<NormalImageSpec> {
+        match &self.input {
+            Input::NormalImage { normals, mask, albedo, depth } => Some(NormalImageSpec {
+                normals: normals.clone(),
+                mask: mask.clone(),
+                albedo: albedo.clone(),
+                depth: depth.clone(),
+                encoding: self.encoding,
+                green: self.green,
+            }),
+            _ => None,
+        }
+    }
+
     /// The view with the picture size a normal image imposes.
     fn sized(&self) -> Result<ViewSpec> {
         let mut v = self.clone();
-        if let Some(image) = &self.image {
-            v.size = image.size()?;
+        match &self.input {
+            Input::NormalImageData(image) => v.size = (image.width, image.height),
+            _ => {
+                if let Some(spec) = self.image_spec() {
+                    v.size = spec.size()?;
+                }
+            }
         }
         Ok(v)
     }
@@ -239,29 +298,38 @@ impl ViewSpec {
     /// Loads what the view shows: the mesh (kept by the engine for the next view of it) or
     /// the normal image; `color` overrides the base colour.
     fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Subject> {
-        if let Some(spec) = &self.image {
-            let mut image = NormalImage::load(spec)?;
-            log::info!(
-                "{}: {:?} normals, mask from {}",
-                spec.normals.display(),
-                image.encoding,
-                image.mask_source
-            );
+        let image = match (&self.input, self.image_spec()) {
+            (Input::NormalImageData(image), _) => Some(NormalImage::clone(image)),
+            (_, Some(spec)) => {
+                let image = NormalImage::load(&spec)?;
+                let (normals, source) = (spec.normals.display(), image.mask_source);
+                log::info!("{normals}: {:?} normals, mask from {source}", image.encoding);
+                Some(image)
+            }
+            _ => None,
+        };
+        if let Some(mut image) = image {
             if let (Some(c), None) = (color, &image.albedo) {
                 image.albedo = Some(vec![c; image.normals.len()]);
             }
             return Ok(Subject::Image(image));
         }
-        // The file's identity and everything that shapes the uploaded mesh.
-        let stamp = self.model.as_deref().map(file_stamp);
-        let key = format!("{:?} {stamp:?} {:?} {:?} {color:?}", self.model, self.normals, self.subdivide);
+        // The source's identity and everything that shapes the uploaded mesh.
+        let source = match &self.input {
+            Input::Mesh(p) => format!("{p:?} {:?}", file_stamp(p)),
+            // The prepared mesh holds the Arc, so the address names this mesh while cached.
+            Input::MeshData(m) => format!("memory {:p}", Arc::as_ptr(m)),
+            _ => "built-in".to_string(),
+        };
+        let key = format!("{source} {:?} {:?} {color:?}", self.normals, self.subdivide);
         Ok(Subject::Mesh(engine.prepared_mesh(key, || self.load_prepared(engine, color))?))
     }
 
     fn load_prepared(&self, engine: &Engine, color: Option<Vec3>) -> Result<PreparedMesh> {
-        let mesh = match &self.model {
-            Some(path) => load_mesh(path)?,
-            None => default_model()?,
+        let (mesh, source) = match &self.input {
+            Input::Mesh(path) => (load_mesh(path)?, None),
+            Input::MeshData(m) => (Mesh::clone(m), Some(m.clone())),
+            _ => (default_model()?, None),
         };
         let mesh = match self.normals {
             // Face normals ask for the facets: nothing to smooth.
@@ -273,6 +341,7 @@ impl ViewSpec {
         Ok(PreparedMesh {
             points: mesh.referenced_positions(),
             mesh: engine.upload_mesh(&mesh, self.normals, color)?,
+            source,
         })
     }
 
@@ -366,25 +435,84 @@ impl ViewSpec {
     }
 }
 
-/// Runs a curvature job: the PNG is rendered at `supersample`² samples per pixel and
-/// filtered down; the raw EXR holds the descriptor at the output size itself.
-pub fn curvature(engine: &Engine, job: &CurvatureJob) -> Result<()> {
-    let v = &job.view.sized()?;
-    let mut outputs = vec![(job.output.as_path(), "png|svg")];
-    if let Some(raw) = &job.raw {
-        outputs.push((raw.as_path(), "exr"));
+/// A frame in memory: what a job makes before anything is written.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// The picture at the output size, sRGB8 RGBA, lines not stroked in
+    /// ([`Frame::finished`] strokes them as the view asks).
+    pub picture: RgbaImage,
+    /// The unwarped picture, for a render with `compare`.
+    pub unwarped: Option<RgbaImage>,
+    /// Linear radiance RGBA at the output size (renders asked for [`Extras::radiance`]).
+    pub radiance: Option<Vec<[f32; 4]>>,
+    /// The G-buffer and the descriptor at the output size (curvature views asked for
+    /// [`Extras::descriptor`]).
+    pub descriptor: Option<(GBuffer, Descriptor)>,
+    /// Silhouette and crease polylines in output pixels (when the view draws them or
+    /// [`Extras::lines`] asks).
+    pub lines: Vec<Polyline>,
+    /// Warnings for the user (clamped environment texels).
+    pub warnings: Vec<String>,
+}
+
+/// What a frame holds beyond its picture.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Extras {
+    /// The polylines, even when the view does not stroke them.
+    pub lines: bool,
+    /// The linear radiance (renders).
+    pub radiance: bool,
+    /// The G-buffer and descriptor at the output size (curvature views).
+    pub descriptor: bool,
+}
+
+impl Frame {
+    fn new(picture: RgbaImage, lines: Vec<Polyline>) -> Frame {
+        Frame { picture, unwarped: None, radiance: None, descriptor: None, lines, warnings: vec![] }
     }
-    v.check(engine, &outputs, &[])?;
+
+    /// The picture as `render` and `curvature` write it: lines stroked in when the view
+    /// asks, unwarped | warped side by side for `compare`.
+    pub fn finished(&self, view: &ViewSpec) -> RgbaImage {
+        let picture = view.overlay(self.picture.clone(), &self.lines);
+        match &self.unwarped {
+            Some(u) => shaded::side_by_side(&view.overlay(u.clone(), &self.lines), &picture),
+            None => picture,
+        }
+    }
+}
+
+/// A curvature illustration in memory: rendered at `supersample`² samples per pixel and
+/// filtered down; the descriptor, when asked, at the output size itself.
+pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> Result<Frame> {
+    let v = &job.view.sized()?;
+    v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let k = v.supersample;
     let a = v.analyse(engine, &subject, k)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
-    let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
-    let mut files = v.picture_files(&job.output, picture, &lines)?;
-    if let Some(raw) = &job.raw {
+    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb) } else { vec![] };
+    let mut frame = Frame::new(picture, lines);
+    if extras.descriptor {
         let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
-        files.push((raw.as_path(), export::encode_raw(raw, &a.gb, &a.desc)?));
+        frame.descriptor = Some((a.gb, a.desc));
+    }
+    Ok(frame)
+}
+
+/// Runs a curvature job into `output` (PNG or SVG) and, if asked, every buffer into `raw`
+/// (float EXR).
+pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option<&Path>) -> Result<()> {
+    let v = &job.view.sized()?;
+    let mut outputs = vec![(output, "png|svg")];
+    outputs.extend(raw.map(|r| (r, "exr")));
+    v.check(engine, &outputs, &[])?;
+    let extras = Extras { lines: v.wants_lines(output), descriptor: raw.is_some(), ..Default::default() };
+    let frame = curvature_frame(engine, job, extras)?;
+    let mut files = v.picture_files(output, frame.picture, &frame.lines)?;
+    if let (Some(raw), Some((gb, desc))) = (raw, &frame.descriptor) {
+        files.push((raw, export::encode_raw(raw, gb, desc)?));
     }
     export::write_files(&files)
 }
@@ -434,24 +562,16 @@ impl RenderJob {
     }
 }
 
-/// Runs a render job; returns warnings for the user (e.g. clamped environment texels).
-pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
+/// A warped-lighting render in memory: the picture (quantized when asked), the unwarped
+/// one for `compare`, and the linear radiance when asked, from one shading pass each.
+pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<Frame> {
     let v = &job.view.sized()?;
     job.check()?;
+    v.check_params(engine)?;
     let env_path = match &job.env {
         EnvSource::File(p) => Some(p.as_path()),
         _ => None,
     };
-    v.check(engine, &[(job.output.as_path(), "png|svg|exr")], env_path.as_slice())?;
-    if job.compare && extension(&job.output) != "png" {
-        return Err(Error::input(&job.output, "--compare writes a PNG"));
-    }
-    if extension(&job.output) == "exr" && (job.quantize.is_some() || v.lines.draw) {
-        return Err(Error::input(
-            &job.output,
-            "an EXR holds linear radiance: --quantize and --lines need a PNG or SVG",
-        ));
-    }
     let key = format!("{:?} {:?} {} {}", job.env, env_path.map(file_stamp), job.exposure, job.lights);
     let prepared_env = engine.prepared_env(key, || {
         let t = std::time::Instant::now();
@@ -461,11 +581,10 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
         log::info!("environment: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         Ok(PreparedEnv { env, warnings })
     })?;
-    let (gpu_env, warnings) = (&prepared_env.env, prepared_env.warnings.clone());
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let a = v.analyse(engine, &subject, k)?;
-    let lines = if v.wants_lines(&job.output) { v.find_lines(&a.gb) } else { vec![] };
+    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb) } else { vec![] };
     let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
         let params = ShadeParams::new(
             alpha,
@@ -473,41 +592,69 @@ pub fn render(engine: &Engine, job: &RenderJob) -> Result<Vec<String>> {
             &a.camera,
             env_from_world(v.camera.up_axis, job.env_rotate),
         );
-        let radiance = engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, gpu_env, &params, None)?;
+        let radiance =
+            engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, &prepared_env.env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
         }
         Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
     };
-    if extension(&job.output) == "exr" {
-        let values = radiance(job.alpha, job.gamma)?;
-        let (w, h) = v.size;
-        let rgba = shaded::downsample_radiance(&values, &a.gb, k);
-        let channels = ["R", "G", "B", "A"]
-            .iter()
-            .enumerate()
-            .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
-            .collect();
-        export::write_files(&[(job.output.as_path(), export::encode_exr(&job.output, w, h, channels)?)])?;
-        return Ok(warnings);
-    }
-    let shade = |alpha: f32, gamma: f32| -> Result<RgbaImage> {
-        let values = radiance(alpha, gamma)?;
-        let picture = view::downsample(&shaded::render(&values, &a.gb, job.tonemap, v.background), k);
+    let picture = |values: &[[f32; 4]]| -> Result<RgbaImage> {
+        let picture = view::downsample(&shaded::render(values, &a.gb, job.tonemap, v.background), k);
         match &job.quantize {
             Some(q) => quantize_image(engine, &picture, q, v.device),
             None => Ok(picture),
         }
     };
-    let warped = shade(job.alpha, job.gamma)?;
-    let files = if job.compare {
-        let pair = shaded::side_by_side(&v.overlay(shade(0.0, 0.0)?, &lines), &v.overlay(warped, &lines));
-        vec![(job.output.as_path(), export::encode_png(&job.output, &pair)?)]
-    } else {
-        v.picture_files(&job.output, warped, &lines)?
+    let values = radiance(job.alpha, job.gamma)?;
+    let mut frame = Frame::new(picture(&values)?, lines);
+    if extras.radiance {
+        frame.radiance = Some(shaded::downsample_radiance(&values, &a.gb, k));
+    }
+    if job.compare {
+        frame.unwarped = Some(picture(&radiance(0.0, 0.0)?)?);
+    }
+    frame.warnings = prepared_env.warnings.clone();
+    Ok(frame)
+}
+
+/// Runs a render job into `output`: PNG or SVG, or float EXR of the linear radiance;
+/// returns warnings for the user (e.g. clamped environment texels).
+pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<String>> {
+    let v = &job.view.sized()?;
+    job.check()?;
+    let env_path = match &job.env {
+        EnvSource::File(p) => Some(p.as_path()),
+        _ => None,
+    };
+    v.check(engine, &[(output, "png|svg|exr")], env_path.as_slice())?;
+    let exr = extension(output) == "exr";
+    if job.compare && extension(output) != "png" {
+        return Err(Error::input(output, "--compare writes a PNG"));
+    }
+    if exr && (job.quantize.is_some() || v.lines.draw) {
+        return Err(Error::input(
+            output,
+            "an EXR holds linear radiance: --quantize and --lines need a PNG or SVG",
+        ));
+    }
+    let extras = Extras { lines: v.wants_lines(output), radiance: exr, ..Default::default() };
+    let frame = render_frame(engine, job, extras)?;
+    let files = match &frame.radiance {
+        Some(rgba) if exr => {
+            let (w, h) = v.size;
+            let channels = ["R", "G", "B", "A"]
+                .iter()
+                .enumerate()
+                .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
+                .collect();
+            vec![(output, export::encode_exr(output, w, h, channels)?)]
+        }
+        _ if job.compare => vec![(output, export::encode_png(output, &frame.finished(v))?)],
+        _ => v.picture_files(output, frame.picture.clone(), &frame.lines)?,
     };
     export::write_files(&files)?;
-    Ok(warnings)
+    Ok(frame.warnings)
 }
 
 /// Winnemöller quantization of an sRGB picture, where `device` says (on a software
@@ -535,19 +682,28 @@ pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeP
     export::write_files(&[(output, export::encode_png(output, &out)?)])
 }
 
-/// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
-pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
+/// Lines only, in memory: the polylines and their strokes on the background.
+pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     let v = &v.sized()?;
-    v.check(engine, &[(output, "png|svg")], &[])?;
+    v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
     let (_, _, gb) = v.gbuffer(engine, &subject, v.supersample)?;
     let lines = v.find_lines(&gb);
+    let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
+    Ok(Frame::new(stroke::draw_over(&canvas, &lines, &v.lines.style), lines))
+}
+
+/// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
+pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
+    let v = &v.sized()?;
+    v.check(engine, &[(output, "png|svg")], &[])?;
+    let frame = lines_frame(engine, v)?;
+    let (w, h) = v.size;
     let files = if extension(output) == "svg" {
-        vec![(output, svg::document(&lines, &v.lines.style, w, h, None).into_bytes())]
+        vec![(output, svg::document(&frame.lines, &v.lines.style, w, h, None).into_bytes())]
     } else {
-        let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
-        vec![(output, export::encode_png(output, &stroke::draw_over(&canvas, &lines, &v.lines.style))?)]
+        vec![(output, export::encode_png(output, &frame.picture)?)]
     };
     export::write_files(&files)
 }

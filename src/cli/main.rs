@@ -152,14 +152,13 @@ impl ViewJob {
         let view = s.view(&self.input, self.importance.clone(), self.svg.clone())?;
         match self.verb {
             Verb::Curvature => {
-                let job = s.curvature_job(view, out.output.clone(), out.raw.clone());
                 if verbose {
-                    eprintln!("lightwarp: analysis on the {:?}", job.view.device.resolve(engine));
+                    eprintln!("lightwarp: analysis on the {:?}", view.device.resolve(engine));
                 }
-                pipeline::curvature(engine, &job)?;
+                pipeline::curvature(engine, &s.curvature_job(view), &out.output, out.raw.as_deref())?;
             }
             Verb::Render => {
-                for w in pipeline::render(engine, &s.render_job(view, out.output.clone())?)? {
+                for w in pipeline::render(engine, &s.render_job(view)?, &out.output)? {
                     eprintln!("lightwarp: warning: {w}");
                 }
             }

@@ -17,8 +17,8 @@ pub use values::{MaterialName, Rgb8, Sharpness, Size, Value};
 
 use crate::analysis::{AnalysisParams, Importance};
 use crate::lines::{LineParams, LineStyle};
-use crate::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, LineOverlay, RenderJob, ViewSpec};
-use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImageSpec};
+use crate::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, Input, LineOverlay, RenderJob, ViewSpec};
+use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use crate::shading::Material;
 use crate::stylize::quantize::{Bilateral, QuantizeParams};
@@ -340,25 +340,11 @@ impl Settings {
             (None, Some(center)) => Importance::Focus { center, radius: a.focus_radius },
             (None, None) => Importance::Uniform,
         };
-        let (model, image) = match input {
-            Input::BuiltIn => (None, None),
-            Input::Mesh(p) => (Some(p.clone()), None),
-            Input::NormalImage { normals, mask, albedo, depth } => (
-                None,
-                Some(NormalImageSpec {
-                    normals: normals.clone(),
-                    mask: mask.clone(),
-                    albedo: albedo.clone(),
-                    depth: depth.clone(),
-                    encoding: self.normal_image.encoding,
-                    green: self.normal_image.green,
-                }),
-            ),
-        };
         let l = &self.lines;
         Ok(ViewSpec {
-            model,
-            image,
+            input: input.clone(),
+            encoding: self.normal_image.encoding,
+            green: self.normal_image.green,
             normals: if self.scene.flat {
                 NormalMode::Flat
             } else {
@@ -414,8 +400,8 @@ impl Settings {
         Ok(Some(q))
     }
 
-    /// A warped-lighting render of `view` into `output`.
-    pub fn render_job(&self, view: ViewSpec, output: PathBuf) -> Result<RenderJob> {
+    /// A warped-lighting render of `view`.
+    pub fn render_job(&self, view: ViewSpec) -> Result<RenderJob> {
         let s = &self.shading;
         Ok(RenderJob {
             view,
@@ -430,40 +416,17 @@ impl Settings {
             compare: s.compare,
             tonemap: s.tonemap,
             quantize: self.quantize(false)?,
-            output,
         })
     }
 
-    /// A curvature illustration of `view` into `output` (and the raw buffers into `raw`).
-    pub fn curvature_job(&self, view: ViewSpec, output: PathBuf, raw: Option<PathBuf>) -> CurvatureJob {
+    /// A curvature illustration of `view`.
+    pub fn curvature_job(&self, view: ViewSpec) -> CurvatureJob {
         let c = &self.curvature;
         CurvatureJob {
             style: CurvatureStyle { range: c.range, background: view.background, lines: !c.no_lines },
             view,
-            output,
-            raw,
         }
     }
-}
-
-/// What a view shows.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Input {
-    /// The built-in bunny.
-    BuiltIn,
-    /// A mesh file.
-    Mesh(PathBuf),
-    /// A normal image with its optional companions.
-    NormalImage {
-        /// The normals.
-        normals: PathBuf,
-        /// Surface mask (white = surface).
-        mask: Option<PathBuf>,
-        /// Base colour.
-        albedo: Option<PathBuf>,
-        /// Linear depth in image heights.
-        depth: Option<PathBuf>,
-    },
 }
 
 /// "unknown key 'table.key' (valid in [table]: …)" or "unknown table [t]".
