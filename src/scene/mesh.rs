@@ -178,6 +178,27 @@ impl Mesh {
         super::formats::load(path)
     }
 
+    /// A mesh from arrays (as numpy pipelines hold them): positions, triangles indexing them,
+    /// and optional per-vertex normals and linear RGB colours; checked and welded like a
+    /// file ([`IndexedMesh::into_mesh`]).
+    pub fn from_arrays(
+        positions: Vec<Vec3>,
+        faces: Vec<[u32; 3]>,
+        normals: Option<Vec<Vec3>>,
+        colors: Option<Vec<Vec3>>,
+    ) -> Result<Mesh> {
+        let source = Path::new("<mesh from arrays>");
+        for (name, len) in
+            [("normals", normals.as_ref().map(Vec::len)), ("colors", colors.as_ref().map(Vec::len))]
+        {
+            if len.is_some_and(|n| n != positions.len()) {
+                let n = len.unwrap_or(0);
+                return Err(Error::input(source, format!("{n} {name} for {} positions", positions.len())));
+            }
+        }
+        IndexedMesh { positions, faces, normals, colors }.into_mesh(source)
+    }
+
     /// Parses OBJ text; `path` only names the source in errors.
     pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Mesh> {
         super::formats::obj::parse(bytes, path)

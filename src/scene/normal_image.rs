@@ -105,6 +105,41 @@ pub struct NormalImage {
 }
 
 impl NormalImage {
+    /// A normal image from memory: `width` x `height` view-space normals (x right, y up,
+    /// z towards the viewer), rows downwards, `None` off the surface. Normals are
+    /// renormalised; zero, non-finite or back-facing ones are refused.
+    pub fn from_normals(width: u32, height: u32, normals: Vec<Option<Vec3>>) -> Result<NormalImage> {
+        let source = Path::new("<normal image in memory>");
+        if width == 0 || height == 0 || normals.len() != width as usize * height as usize {
+            return Err(Error::input(
+                source,
+                format!("{} normals for a {width}x{height} image", normals.len()),
+            ));
+        }
+        let normals = normals
+            .into_iter()
+            .enumerate()
+            .map(|(i, n)| match n.map(|n| n.try_normalize().filter(|u| u.z > 0.0)) {
+                Some(None) => Err(Error::input(
+                    source,
+                    format!("pixel {i}: a normal must be finite, non-zero and face the camera (z > 0)"),
+                )),
+                Some(u) => Ok(u),
+                None => Ok(None),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(NormalImage {
+            width,
+            height,
+            normals,
+            albedo: None,
+            depth: None,
+            encoding: NormalEncoding::Signed,
+            green: GreenAxis::Up,
+            mask_source: "the normals given (None off the surface)",
+        })
+    }
+
     /// Reads and decodes the files of `spec`.
     pub fn load(spec: &NormalImageSpec) -> Result<NormalImage> {
         let path = &spec.normals;
