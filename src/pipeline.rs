@@ -188,6 +188,29 @@ pub struct RenderJob {
     pub quantize: Option<QuantizeParams>,
 }
 
+/// Loads a normal image, saying at -v what its guesses chose.
+fn load_image(spec: &NormalImageSpec) -> Result<NormalImage> {
+    let image = NormalImage::load(spec)?;
+    let (normals, source) = (spec.normals.display(), image.mask_source);
+    log::info!("{normals}: {:?} normals, mask from {source}", image.encoding);
+    Ok(image)
+}
+
+/// The files a job of `verb` writes, checked before any work or device: their extensions,
+/// and that none replaces an input (`env`: the environment map a render reads).
+pub fn check_outputs(
+    verb: crate::Verb,
+    view: &ViewSpec,
+    env: Option<&Path>,
+    output: &Path,
+    raw: Option<&Path>,
+) -> Result<()> {
+    let ext = if verb == crate::Verb::Render { "png|svg|exr" } else { "png|svg" };
+    let mut outputs = vec![(output, ext)];
+    outputs.extend(raw.map(|r| (r, "exr")));
+    view.check_files(&outputs, env.as_slice())
+}
+
 /// Loads a mesh by extension (see [`crate::scene::formats`]).
 pub fn load_mesh(path: &Path) -> Result<Mesh> {
     Mesh::load(path)
@@ -236,9 +259,9 @@ struct Analysed {
 }
 
 impl ViewSpec {
-    /// Everything that can be checked before any work: outputs, parameters, sizes.
-    /// `more_inputs` are the job's own inputs (an environment map) that no output may replace.
-    fn check(&self, engine: &Engine, outputs: &[(&Path, &str)], more_inputs: &[&Path]) -> Result<()> {
+    /// The outputs' extensions, and that no output replaces an input (`more_inputs`: the
+    /// job's own inputs, such as an environment map).
+    fn check_files(&self, outputs: &[(&Path, &str)], more_inputs: &[&Path]) -> Result<()> {
         let mut inputs = self.input.files();
         inputs.extend_from_slice(more_inputs);
         if let crate::Importance::Map(p) = &self.analysis.importance {
@@ -250,7 +273,20 @@ impl ViewSpec {
         if let Some(svg) = &self.lines.svg {
             check_output(svg, "svg", &inputs)?;
         }
-        self.check_params(engine)
+        Ok(())
+    }
+
+    /// The view with a file input read into memory (a mesh, a normal image), so that a bad
+    /// file is reported before any device is opened. A batch or turntable keeps the file
+    /// input instead: the engine's cache then reads it once for many frames.
+    pub fn loaded(&self) -> Result<ViewSpec> {
+        let mut v = self.clone();
+        v.input = match (&self.input, self.image_spec()) {
+            (Input::Mesh(path), _) => Input::MeshData(Arc::new(load_mesh(path)?)),
+            (Input::NormalImage { .. }, Some(spec)) => Input::NormalImageData(Arc::new(load_image(&spec)?)),
+            (other, _) => other.clone(),
+        };
+        Ok(v)
     }
 
     /// The parameters and sizes (what a frame in memory needs checked).
@@ -300,12 +336,7 @@ impl ViewSpec {
     fn prepare(&self, engine: &Engine, color: Option<Vec3>) -> Result<Subject> {
         let image = match (&self.input, self.image_spec()) {
             (Input::NormalImageData(image), _) => Some(NormalImage::clone(image)),
-            (_, Some(spec)) => {
-                let image = NormalImage::load(&spec)?;
-                let (normals, source) = (spec.normals.display(), image.mask_source);
-                log::info!("{normals}: {:?} normals, mask from {source}", image.encoding);
-                Some(image)
-            }
+            (_, Some(spec)) => Some(load_image(&spec)?),
             _ => None,
         };
         if let Some(mut image) = image {
@@ -505,9 +536,8 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
 /// (float EXR).
 pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option<&Path>) -> Result<()> {
     let v = &job.view.sized()?;
-    let mut outputs = vec![(output, "png|svg")];
-    outputs.extend(raw.map(|r| (r, "exr")));
-    v.check(engine, &outputs, &[])?;
+    check_outputs(crate::Verb::Curvature, v, None, output, raw)?;
+    v.check_params(engine)?;
     let extras = Extras { lines: v.wants_lines(output), descriptor: raw.is_some(), ..Default::default() };
     let frame = curvature_frame(engine, job, extras)?;
     let mut files = v.picture_files(output, frame.picture, &frame.lines)?;
@@ -627,7 +657,8 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
         EnvSource::File(p) => Some(p.as_path()),
         _ => None,
     };
-    v.check(engine, &[(output, "png|svg|exr")], env_path.as_slice())?;
+    check_outputs(crate::Verb::Render, v, env_path, output, None)?;
+    v.check_params(engine)?;
     let exr = extension(output) == "exr";
     if job.compare && extension(output) != "png" {
         return Err(Error::input(output, "--compare writes a PNG"));
@@ -697,7 +728,8 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
 pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
     let v = &v.sized()?;
-    v.check(engine, &[(output, "png|svg")], &[])?;
+    check_outputs(crate::Verb::Lines, v, None, output, None)?;
+    v.check_params(engine)?;
     let frame = lines_frame(engine, v)?;
     let (w, h) = v.size;
     let files = if extension(output) == "svg" {

@@ -20,6 +20,7 @@ fn both(e: &Engine, gb: &GBuffer, params: &AnalysisParams) -> [(String, Descript
     ]
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn rasterized_plane_is_flat() {
     let mesh = procedural::grid(8, 8, |u, v| {
@@ -35,6 +36,7 @@ fn rasterized_plane_is_flat() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn rasterized_paraboloid_matches_closed_form() {
     let (a, b, h) = (0.5f32, 0.15f32, 2.0f32);
@@ -67,6 +69,7 @@ fn sphere_mesh() -> Mesh {
     procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn rasterized_sphere_matches_closed_form() {
     let r_px = 0.8 * N as f32 / 2.0;
@@ -82,6 +85,7 @@ fn rasterized_sphere_matches_closed_form() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn rasterized_cylinder_matches_closed_form() {
     let r = 0.7f32;
@@ -103,6 +107,7 @@ fn rasterized_cylinder_matches_closed_form() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn curvature_is_resolution_independent() {
     for e in engines() {
@@ -125,6 +130,7 @@ fn curvature_is_resolution_independent() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn cube_has_creases_at_edges_and_flat_faces() {
     let spec = CameraSpec { azimuth: 35.0, elevation: 25.0, ortho: Some(None), ..Default::default() };
@@ -154,6 +160,7 @@ fn cube_has_creases_at_edges_and_flat_faces() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gpu_twin_matches_cpu_twin_on_a_real_view() {
     let mesh = procedural::sculpture(48);

@@ -21,6 +21,7 @@ fn hard(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/hard").join(name)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_mesh_from_arrays_renders_as_its_file() {
     let file = Mesh::load(&hard("cube_welded.obj")).unwrap();
@@ -44,6 +45,7 @@ fn a_mesh_from_arrays_renders_as_its_file() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn frames_hold_what_was_asked() {
     let s = small();
@@ -65,6 +67,7 @@ fn frames_hold_what_was_asked() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_normal_image_from_memory_is_a_convex_sphere() {
     let (w, h) = (128u32, 128u32);

@@ -15,14 +15,6 @@ fn data(name: &str) -> String {
     format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
-fn gpu_or_skip() -> bool {
-    if common::engines().is_empty() {
-        eprintln!("note: no GPU adapter, CLI rendering test skipped (LIGHTWARP_REQUIRE_GPU unset)");
-        return false;
-    }
-    true
-}
-
 /// Our error line (Mesa may print its own noise on stderr).
 fn error_line(out: &Output) -> String {
     let err = String::from_utf8_lossy(&out.stderr);
@@ -48,11 +40,9 @@ fn files_in(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn curvature_renders_the_built_in_model() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("curv.png");
     let out = lightwarp(&["curvature", "-o", png.to_str().unwrap(), "--size", "240x180"]);
@@ -70,11 +60,9 @@ fn curvature_renders_the_built_in_model() {
     assert!(warm > 200 && cold > 2000 && ink > 100, "warm {warm} cold {cold} ink {ink}");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn curvature_writes_raw_channels() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (png, exr) = (dir.path().join("b.png"), dir.path().join("b.exr"));
     for backend in common::backends("curvature_writes_raw_channels") {
@@ -105,11 +93,9 @@ fn curvature_writes_raw_channels() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gpu_and_cpu_analysis_agree_and_supersampling_keeps_the_size() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let mut channels = Vec::new();
     for device in ["gpu", "cpu"] {
@@ -139,11 +125,9 @@ fn gpu_and_cpu_analysis_agree_and_supersampling_keeps_the_size() {
     assert!(scale > 0.0 && worst < 1e-3 * scale, "GPU and CPU mean curvature differ by {worst} of {scale}");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_failed_second_output_leaves_neither() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
     let exr = dir.path().join("no/such/dir/x.exr");
@@ -173,11 +157,9 @@ fn no_adapter_says_how_to_install_one() {
     assert!(line.contains("no GPU adapter") && line.contains("mesa-vulkan-drivers"), "{line}");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn info_names_the_adapter() {
-    if !gpu_or_skip() {
-        return;
-    }
     let out = lightwarp(&["info"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && text.contains("adapter:") && text.contains("backend:"), "{text}");
@@ -229,11 +211,9 @@ fn bad_meshes_are_refused_cleanly() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn bad_sizes_and_options_are_refused_cleanly() {
-    if !gpu_or_skip() {
-        return;
-    }
     let bunny = data("bunny.obj");
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
@@ -268,11 +248,9 @@ fn an_input_is_never_overwritten() {
     assert_eq!(std::fs::read(&target).unwrap(), b"v 0 0 0\n");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn render_warps_real_environments_and_compares() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     for (env, material) in
         [("studio_dwab.exr", "glossy"), ("courtyard_small.hdr", "mirror"), ("sky", "glass")]
@@ -303,11 +281,9 @@ fn render_warps_real_environments_and_compares() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn render_refuses_bad_environments_and_parameters() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let garbage = dir.path().join("garbage.hdr");
     std::fs::write(&garbage, b"not an hdr").unwrap();
@@ -333,11 +309,9 @@ fn render_refuses_bad_environments_and_parameters() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn clamped_environment_texels_give_one_warning() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let env = dir.path().join("nan.exr");
     let mut r = vec![0.5f32; 32 * 16];
@@ -372,11 +346,9 @@ fn clamped_environment_texels_give_one_warning() {
     );
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn lines_and_cartoon_outputs_end_to_end() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
     let fandisk = data("fandisk.obj");
@@ -415,11 +387,9 @@ fn lines_and_cartoon_outputs_end_to_end() {
     assert_eq!(image::open(p("q.png")).unwrap().to_rgba8().dimensions(), (160, 120));
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn bad_line_and_quantize_options_are_refused() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let out_png = dir.path().join("o.png");
     let o = out_png.to_str().unwrap();
@@ -438,11 +408,9 @@ fn bad_line_and_quantize_options_are_refused() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn render_writes_linear_exr_matching_the_png() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (exr, png) = (dir.path().join("r.exr"), dir.path().join("r.png"));
     let common = ["--size", "96x72", "--material", "diffuse", "--tonemap", "clamp"];
@@ -471,11 +439,9 @@ fn render_writes_linear_exr_matching_the_png() {
     assert!(error_line(&o).contains("linear radiance"));
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn the_same_command_gives_the_same_bytes() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str| {
         let png = dir.path().join(name);
@@ -486,11 +452,9 @@ fn the_same_command_gives_the_same_bytes() {
     assert!(run("a.png") == run("b.png"), "two runs differ (a random iteration order somewhere?)");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("broken.obj");
     std::fs::write(&bad, "v 0 0 0\n").unwrap();
@@ -555,11 +519,9 @@ fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
     );
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn turntable_writes_numbered_frames_and_an_animation() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("spin.png");
     let o = lightwarp(&[
@@ -585,11 +547,9 @@ fn turntable_writes_numbered_frames_and_an_animation() {
     assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (64, 48));
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn bench_runs_and_names_the_adapter() {
-    if !gpu_or_skip() {
-        return;
-    }
     let out = lightwarp(&["bench", "--sizes", "64x48", "--runs", "1", "--iterations", "2"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -605,11 +565,9 @@ fn bench_runs_and_names_the_adapter() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_frame_over_the_memory_budget_is_refused_before_any_work() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("big.png");
     let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
@@ -622,11 +580,9 @@ fn a_frame_over_the_memory_budget_is_refused_before_any_work() {
     assert!(!png.exists());
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn an_existing_output_is_replaced_whole() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("o.png");
     std::fs::write(&png, b"old contents").unwrap();
@@ -636,11 +592,9 @@ fn an_existing_output_is_replaced_whole() {
     assert_eq!(files_in(dir.path()).len(), 1, "no temporary file left");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_run_without_xdg_runtime_dir_prints_only_our_own_lines() {
-    if !gpu_or_skip() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("quiet.png");
     let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))

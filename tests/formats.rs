@@ -44,6 +44,7 @@ fn every_format_gives_the_obj_mesh() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn every_format_gives_the_obj_gbuffer() {
     let obj = obj_bunny();
@@ -234,12 +235,9 @@ property list uchar uint vertex_indices\nelement edge 1\nproperty int a\npropert
     assert!(m.colors.unwrap().iter().flatten().all(|c| *c == Vec3::new(1.0, 0.0, 0.0)));
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn cli_renders_a_glb_and_refuses_a_truncated_one() {
-    if engines().is_empty() {
-        eprintln!("note: no GPU adapter, CLI rendering test skipped");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("bunny.png");
     let run = |model: &Path| {

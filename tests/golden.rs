@@ -53,6 +53,7 @@ fn golden(name: &str, backend: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/golden/{name}-{backend}.png"))
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn every_verb_and_preset_renders_as_recorded() {
     let bless = std::env::var_os("LIGHTWARP_BLESS").is_some();

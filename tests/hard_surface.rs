@@ -99,15 +99,6 @@ fn subdivision_keeps_flat_faced_models_on_their_surface() {
 use common::engines;
 use lightwarp::scene::{CameraSpec, Subdivide};
 
-/// True (and says so, by the test's name) where no adapter can run a GPU test.
-fn skipped_without_gpu(test: &str) -> bool {
-    let none = engines().is_empty();
-    if none {
-        eprintln!("note: no GPU adapter, {test} skipped");
-    }
-    none
-}
-
 /// The mesh as `render` prepares it with `--subdivide auto` (or `levels`).
 fn prepared(m: &Mesh, levels: Subdivide) -> Mesh {
     subdivide(m, levels.levels(m.triangle_count()), 60.0)
@@ -162,11 +153,9 @@ fn mesh_fixtures() -> Vec<PathBuf> {
     out
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn auto_subdivision_moves_no_outline_pixel_of_a_flat_faced_model() {
-    if skipped_without_gpu("auto_subdivision_moves_no_outline_pixel_of_a_flat_faced_model") {
-        return;
-    }
     let spec = CameraSpec { azimuth: 35.0, elevation: 25.0, ..Default::default() };
     let (w, h) = (160, 120);
     let mut flat = Vec::new();
@@ -248,11 +237,9 @@ fn polygon_distance(poly: &[glam::Vec2], q: glam::Vec2) -> f32 {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_cube_outline_matches_its_analytic_projection() {
-    if skipped_without_gpu("a_cube_outline_matches_its_analytic_projection") {
-        return;
-    }
     let spec = CameraSpec { azimuth: 30.0, elevation: 35.0, ortho: Some(None), ..Default::default() };
     let (w, h) = (240, 200);
     for name in ["cube_flat.obj", "cube_welded.obj", "box.gltf"] {
@@ -349,11 +336,9 @@ fn render(model: &Path, args: &[&str], dir: &Path) -> (image::RgbaImage, String)
     (image::open(&png).unwrap().to_rgba8(), err)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_flat_shaded_split_cube_renders_as_the_welded_cube_in_every_preset() {
-    if skipped_without_gpu("a_flat_shaded_split_cube_renders_as_the_welded_cube_in_every_preset") {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     for (style, _) in lightwarp::style::BUILTIN {
         let (flat, _) = render(&hard("cube_flat.obj"), &["--style", style], dir.path());
@@ -371,11 +356,9 @@ fn a_flat_shaded_split_cube_renders_as_the_welded_cube_in_every_preset() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gltf_parts_lightwarp_does_not_read_are_ignored_once_and_said() {
-    if skipped_without_gpu("gltf_parts_lightwarp_does_not_read_are_ignored_once_and_said") {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (_, err) = render(&hard("box.gltf"), &[], dir.path());
     let said: Vec<&str> = err.lines().filter(|l| l.contains("ignored")).collect();

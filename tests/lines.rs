@@ -9,6 +9,7 @@ use glam::{Vec2, Vec3};
 use lightwarp::lines::{self, stroke, svg, LineKind, LineParams, LineStyle, Polyline};
 use lightwarp::scene::{procedural, Camera, CameraSpec, NormalMode};
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn an_orthographic_sphere_has_one_closed_outline_of_length_two_pi_r() {
     let mesh = procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400);
@@ -60,6 +61,7 @@ fn seg_dist(p: Vec2, (a, b): (Vec2, Vec2)) -> f32 {
     p.distance(a + (b - a) * t)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_cube_shows_its_nine_visible_edges() {
     for e in engines() {
@@ -87,6 +89,7 @@ fn a_cube_shows_its_nine_visible_edges() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn stroked_pixels_lie_on_true_edges() {
     for e in engines() {
@@ -113,6 +116,7 @@ fn stroked_pixels_lie_on_true_edges() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn svg_parses_and_rasterizes_like_the_strokes() {
     for e in engines() {
@@ -148,6 +152,7 @@ fn count_paths(g: &resvg::usvg::Group, n: &mut usize) {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn a_watertight_mesh_has_closed_outlines_and_few_fragments() {
     let mesh = lightwarp::pipeline::default_model().unwrap();
@@ -173,6 +178,7 @@ fn a_watertight_mesh_has_closed_outlines_and_few_fragments() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn taper_thins_far_lines_and_keeps_near_ones() {
     for e in engines() {

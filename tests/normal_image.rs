@@ -356,12 +356,9 @@ fn sphere_files(dir: &Path, w: u32, h: u32) -> (PathBuf, PathBuf) {
     (normals, albedo)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn cli_renders_normal_images_at_their_own_size() {
-    if engines().is_empty() {
-        eprintln!("note: no GPU adapter, CLI rendering test skipped (LIGHTWARP_REQUIRE_GPU unset)");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (normals, albedo) = sphere_files(dir.path(), 96, 64);
     let (n, a) = (normals.to_str().unwrap(), albedo.to_str().unwrap());
@@ -394,12 +391,9 @@ fn cli_renders_normal_images_at_their_own_size() {
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<path"));
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn cli_batch_takes_normal_images_beside_meshes() {
-    if engines().is_empty() {
-        eprintln!("note: no GPU adapter, CLI batch test skipped (LIGHTWARP_REQUIRE_GPU unset)");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (normals, _) = sphere_files(dir.path(), 48, 48);
     let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/formats/bunny.off");

@@ -153,6 +153,7 @@ fn gpu_shade(e: &Engine, s: &Scene, env: &GpuEnv, p: &ShadeParams, gamma: f32) -
     bytemuck::pod_collect_to_vec(&readback::read_buffer(&e.gpu, &buf).unwrap())
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gpu_shading_matches_the_cpu_twin() {
     let env = Environment::studio();
@@ -182,6 +183,7 @@ fn name_of(e: &Engine) -> String {
     common::name(e)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn zero_alpha_is_exactly_the_unwarped_render() {
     let env = Environment::studio();
@@ -227,6 +229,7 @@ fn stats(gb: &GBuffer, rad: &[[f32; 4]]) -> (f32, f32, f32) {
     (sum / n, hue, grad / n)
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn warping_raises_local_contrast_and_keeps_appearance() {
     let env = Environment::studio();
@@ -258,6 +261,7 @@ fn warping_raises_local_contrast_and_keeps_appearance() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gamma_zero_is_the_identity_and_positive_gamma_raises_contrast() {
     let env = Environment::studio();

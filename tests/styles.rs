@@ -22,12 +22,9 @@ fn error_line(out: &Output) -> String {
         .join("\n")
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn every_preset_renders_every_mesh_and_they_differ() {
-    if common::engines().is_empty() {
-        eprintln!("note: no GPU adapter, preset renders skipped (LIGHTWARP_REQUIRE_GPU unset)");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     for mesh in ["bunny.obj", "fandisk.obj"] {
         let mut pictures = Vec::new();
@@ -76,11 +73,9 @@ fn presets_round_trip_through_toml() {
     assert!(style::BUILTIN.iter().all(|(n, _)| text.contains(n)), "{text}");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn flags_override_set_which_overrides_the_preset() {
-    if common::engines().is_empty() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let render = |name: &str, args: &[&str]| {
         let png = dir.path().join(name);
@@ -154,11 +149,12 @@ fn preset_errors_name_the_file_line_key_and_range() {
     }
     let out = lightwarp(&["render", "--set", "stylize.gamma=4"]);
     assert!(error_line(&out).contains("stylize.gamma = 4 is out of range"));
-    // A style for another verb applies what applies, and says once what it skipped.
-    if common::engines().is_empty() {
-        eprintln!("note: no GPU adapter, the style-for-another-verb part of preset_errors_name_the_file_line_key_and_range skipped");
-        return;
-    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_style_for_another_verb_applies_what_applies_and_says_what_it_skipped() {
+    let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("c.png");
     let out = lightwarp(&["curvature", "--style", "cartoon", "-o", png.to_str().unwrap(), "--size", "64x48"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -67,6 +67,7 @@ fn lab_round_trips() {
     assert!((rgb_to_lab([1.0, 1.0, 1.0])[0] - 100.0).abs() < 1e-3);
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn hard_quantization_of_a_ramp_gives_monotone_plateaus() {
     let (w, h) = (400, 4);
@@ -91,6 +92,7 @@ fn hard_quantization_of_a_ramp_gives_monotone_plateaus() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn bilateral_keeps_a_step_and_flattens_noise() {
     let (w, h) = (64, 32);
@@ -130,6 +132,7 @@ fn bilateral_keeps_a_step_and_flattens_noise() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gpu_quantization_matches_the_cpu_twin() {
     let (w, h) = (96, 64);

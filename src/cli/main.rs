@@ -6,6 +6,7 @@ mod args;
 
 use args::{Cli, Command, ViewArgs};
 use clap::{ArgMatches, CommandFactory, FromArgMatches};
+use lightwarp::pipeline::{EnvSource, ViewSpec};
 use lightwarp::settings::{Settings, Size, Verb};
 use lightwarp::{bench, pipeline, style, Engine, Input, Result};
 use std::path::PathBuf;
@@ -128,18 +129,24 @@ fn flags_for(
     used
 }
 
-/// curvature, render and lines: settings from style, `--set` and flags, then one job.
+/// curvature, render and lines: settings from style, `--set` and flags, then one job. The
+/// outputs are checked and the input read before the device opens, so a bad file or option
+/// is named even where no adapter exists.
 fn view_verb(cli: &Cli, typed: Verb, view: &ViewArgs, m: &ArgMatches, out: &Outputs) -> Result<()> {
     let preset = view.style.as_deref().map(style::load).transpose()?;
     let verb = effective_verb(typed, preset.as_ref());
     let settings = args::settings_for(verb, preset.as_ref(), &view.set, &flags_for(m, typed, verb))?;
-    let engine = engine(cli)?;
-    let job =
-        ViewJob { verb, input: view.input(), importance: view.importance.clone(), svg: view.svg.clone() };
-    job.run(&engine, &settings, out, cli.verbose)
+    let spec = settings.view(&view.input(), view.importance.clone(), view.svg.clone())?;
+    let env = match (&settings.shading.env, verb) {
+        (EnvSource::File(p), Verb::Render) => Some(p.as_path()),
+        _ => None,
+    };
+    pipeline::check_outputs(verb, &spec, env, &out.output, out.raw.as_deref())?;
+    let spec = spec.loaded()?;
+    run_view(&engine(cli)?, verb, &settings, spec, out, cli.verbose)
 }
 
-/// One view of one input, as every verb and front end runs it.
+/// One view of one input, as batch, turntable and bench run it.
 struct ViewJob {
     verb: Verb,
     input: Input,
@@ -150,26 +157,38 @@ struct ViewJob {
 impl ViewJob {
     fn run(&self, engine: &Engine, s: &Settings, out: &Outputs, verbose: bool) -> Result<()> {
         let view = s.view(&self.input, self.importance.clone(), self.svg.clone())?;
-        match self.verb {
-            Verb::Curvature => {
-                if verbose {
-                    eprintln!("lightwarp: analysis on the {:?}", view.device.resolve(engine));
-                }
-                pipeline::curvature(engine, &s.curvature_job(view), &out.output, out.raw.as_deref())?;
-            }
-            Verb::Render => {
-                for w in pipeline::render(engine, &s.render_job(view)?, &out.output)? {
-                    eprintln!("lightwarp: warning: {w}");
-                }
-            }
-            Verb::Lines => pipeline::lines_only(engine, &view, &out.output)?,
-            Verb::Quantize => unreachable!("quantize is not a view"),
-        }
-        if verbose {
-            eprintln!("lightwarp: wrote {}", out.output.display());
-        }
-        Ok(())
+        run_view(engine, self.verb, s, view, out, verbose)
     }
+}
+
+/// Runs `view` as `verb` into its files.
+fn run_view(
+    engine: &Engine,
+    verb: Verb,
+    s: &Settings,
+    view: ViewSpec,
+    out: &Outputs,
+    verbose: bool,
+) -> Result<()> {
+    match verb {
+        Verb::Curvature => {
+            if verbose {
+                eprintln!("lightwarp: analysis on the {:?}", view.device.resolve(engine));
+            }
+            pipeline::curvature(engine, &s.curvature_job(view), &out.output, out.raw.as_deref())?;
+        }
+        Verb::Render => {
+            for w in pipeline::render(engine, &s.render_job(view)?, &out.output)? {
+                eprintln!("lightwarp: warning: {w}");
+            }
+        }
+        Verb::Lines => pipeline::lines_only(engine, &view, &out.output)?,
+        Verb::Quantize => unreachable!("quantize is not a view"),
+    }
+    if verbose {
+        eprintln!("lightwarp: wrote {}", out.output.display());
+    }
+    Ok(())
 }
 
 /// Settings of one style for batch and turntable: the preset, `--set`, the typed flags, and

@@ -6,7 +6,9 @@ use lightwarp::{BackendChoice, Descriptor, Engine, GBuffer};
 use std::sync::OnceLock;
 
 /// Engines for every backend the tests must cover. With LIGHTWARP_REQUIRE_GPU set (CI), a
-/// missing backend is a failure; otherwise it is skipped with a message.
+/// missing backend is a failure; otherwise it is skipped with a message. Tests that need an
+/// adapter are ignored by name where the build found no driver (build.rs); where it found
+/// one, no adapter at all is a failure, so no GPU test passes without running.
 pub fn engines() -> &'static [Engine] {
     static ENGINES: OnceLock<Vec<Engine>> = OnceLock::new();
     ENGINES.get_or_init(|| {
@@ -20,6 +22,9 @@ pub fn engines() -> &'static [Engine] {
                 }
                 Err(e) => eprintln!("note: skipping GPU backend {choice:?}: {e}"),
             }
+        }
+        if out.is_empty() && !cfg!(lightwarp_no_gpu) {
+            panic!("a GPU driver is installed but no adapter answered (see `lightwarp info`)");
         }
         out
     })

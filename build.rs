@@ -1,0 +1,53 @@
+//! Tells the tests whether this machine can have a GPU adapter, so that a test that needs
+//! one is *ignored* (counted as skipped, by name) where none can exist, instead of passing
+//! without running. The probe looks for the files an adapter needs (a Vulkan driver
+//! manifest, or Mesa's EGL and a DRI driver for GL); creating a device here would mean
+//! building wgpu twice. Where a driver is found but no adapter answers, the GPU tests fail
+//! (tests/common::engines), and with LIGHTWARP_REQUIRE_GPU set (CI) they always run.
+
+use std::path::Path;
+
+fn main() {
+    println!("cargo::rustc-check-cfg=cfg(lightwarp_no_gpu)");
+    for var in ["LIGHTWARP_REQUIRE_GPU", "VK_ICD_FILENAMES", "VK_DRIVER_FILES", "WGPU_BACKEND"] {
+        println!("cargo::rerun-if-env-changed={var}");
+    }
+    for dir in VULKAN_DIRS.iter().chain(&EGL_DIRS) {
+        println!("cargo::rerun-if-changed={dir}");
+    }
+    let required = std::env::var_os("LIGHTWARP_REQUIRE_GPU").is_some_and(|v| v != "0");
+    if required || !cfg!(target_os = "linux") || vulkan() || gl() {
+        return; // Metal and DX12 come with their systems
+    }
+    println!("cargo::rustc-cfg=lightwarp_no_gpu");
+    println!(
+        "cargo::warning=no Vulkan driver or Mesa EGL found: GPU tests are ignored (apt-get install mesa-vulkan-drivers, or libegl-mesa0 libgl1-mesa-dri)"
+    );
+}
+
+const VULKAN_DIRS: [&str; 3] =
+    ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d"];
+const EGL_DIRS: [&str; 2] = ["/usr/share/glvnd/egl_vendor.d", "/etc/glvnd/egl_vendor.d"];
+
+/// Whether `dir` holds a `.json` manifest.
+fn has_manifest(dir: &str) -> bool {
+    std::fs::read_dir(dir)
+        .map(|d| d.flatten().any(|e| e.path().extension().is_some_and(|x| x == "json")))
+        .unwrap_or(false)
+}
+
+fn vulkan() -> bool {
+    // The loader's own override wins: a list of manifests, none of which may exist.
+    for var in ["VK_DRIVER_FILES", "VK_ICD_FILENAMES"] {
+        if let Some(list) = std::env::var_os(var) {
+            return std::env::split_paths(&list).any(|p| p.is_file());
+        }
+    }
+    VULKAN_DIRS.iter().any(|d| has_manifest(d))
+}
+
+fn gl() -> bool {
+    let dri =
+        ["/usr/lib/x86_64-linux-gnu/dri", "/usr/lib/aarch64-linux-gnu/dri", "/usr/lib64/dri", "/usr/lib/dri"];
+    EGL_DIRS.iter().any(|d| has_manifest(d)) && dri.iter().any(|d| Path::new(d).is_dir())
+}
