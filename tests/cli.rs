@@ -606,3 +606,76 @@ fn a_run_without_xdg_runtime_dir_prints_only_our_own_lines() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.trim().is_empty(), "a good run prints nothing on stderr: {err}");
 }
+
+#[test]
+fn batch_usage_errors_stop_it_before_any_job_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let model = data("bunny.obj");
+    for (args, says) in [
+        (vec!["--ext", "jpg"], "--ext 'jpg'"),
+        (vec!["--set", "warping.alpah=1"], "unknown key 'warping.alpah'"),
+        (vec!["--set", "image.supersample=9"], "image.supersample = 9 is out of range (1 to 4)"),
+        (vec!["--alpha", "-1"], "--alpha -1 is out of range"),
+        (vec!["--style", "nosuchstyle"], "unknown style 'nosuchstyle'"),
+    ] {
+        let mut all = vec!["batch", model.as_str(), "-o", out_dir.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let out = lightwarp(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let line = error_line(&out);
+        assert!(line.contains(says), "{args:?}: '{line}'");
+        assert!(!out_dir.exists(), "{args:?}: a usage error starts no job");
+    }
+}
+
+#[test]
+fn a_bad_value_names_the_key_or_flag_the_user_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    for (args, says) in [
+        (vec!["--set", "image.supersample=2.5"], "image.supersample = 2.5: expected a whole number"),
+        (vec!["--supersample", "2.5"], "--supersample 2.5: expected a whole number"),
+        (vec!["--subdivide", "7"], "--subdivide 7: expected auto or 0 to 4 levels"),
+        (vec!["--material", "velvet"], "--material velvet: expected one of diffuse"),
+        (vec!["--set", "lines.width"], "--set 'lines.width': expected table.key=value"),
+    ] {
+        let mut all = vec!["render", "-o", png.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let out = lightwarp(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let line = error_line(&out);
+        assert!(line.contains(says), "{args:?}: '{line}'");
+        assert!(!png.exists());
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn styles_of_every_verb_mix_in_one_batch_and_any_folder_name_works() {
+    let dir = tempfile::tempdir().unwrap();
+    // An output folder named like a verb is just a folder.
+    let out_dir = dir.path().join("render");
+    let out = lightwarp(&[
+        "batch",
+        &data("bunny.obj"),
+        "--style",
+        "curvature",
+        "--style",
+        "glossy",
+        "--style",
+        "ink",
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--size",
+        "64x48",
+        "--set",
+        "lines.width=2",
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for name in ["bunny-curvature.png", "bunny-glossy.png", "bunny-ink.png"] {
+        let img = image::open(out_dir.join(name)).unwrap();
+        assert_eq!(img.dimensions(), (64, 48), "{name}");
+    }
+}
