@@ -28,12 +28,14 @@
 pub mod analysis;
 pub mod batch;
 pub mod bench;
+pub mod color;
 pub mod engine;
 pub mod error;
 pub mod export;
 pub mod gbuffer;
 pub mod gpu;
 pub mod lines;
+pub mod math;
 pub mod picture;
 pub mod pipeline;
 pub mod scene;

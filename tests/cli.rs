@@ -427,7 +427,7 @@ fn render_writes_linear_exr_matching_the_png() {
     for (i, p) in img.pixels().enumerate() {
         if ch["A"][i] == 1.0 {
             covered += 1;
-            let srgb = lightwarp::view::curvature::to_srgb8(ch["R"][i].min(1.0)) as i32;
+            let srgb = lightwarp::color::to_srgb8(ch["R"][i].min(1.0)) as i32;
             close += ((srgb - p.0[0] as i32).abs() <= 3) as u32;
         } else if ch["A"][i] == 0.0 {
             assert_eq!(ch["R"][i], 0.0, "premultiplied: no colour outside the object");

@@ -3,7 +3,8 @@
 mod common;
 
 use common::*;
-use lightwarp::stylize::quantize::{self, lab_to_rgb, rgb_to_lab, Bilateral, QuantizeParams};
+use lightwarp::color::{lab_to_rgb, rgb_to_lab};
+use lightwarp::stylize::quantize::{self, Bilateral, QuantizeParams};
 
 /// A luminance ramp L = 0..100 across `w` columns, as linear RGB (grey).
 fn ramp(w: u32, h: u32) -> Vec<[f32; 4]> {
@@ -22,7 +23,7 @@ fn lightness(px: &[[f32; 4]]) -> Vec<f32> {
 
 /// Linear RGBA as the sRGB8 picture the GPU pass takes, and back.
 fn to8(px: &[[f32; 4]], w: u32, h: u32) -> image::RgbaImage {
-    use lightwarp::view::curvature::to_srgb8;
+    use lightwarp::color::to_srgb8;
     image::RgbaImage::from_fn(w, h, |x, y| {
         let c = px[(y * w + x) as usize];
         image::Rgba([to_srgb8(c[0]), to_srgb8(c[1]), to_srgb8(c[2]), (c[3] * 255.0).round() as u8])
@@ -30,7 +31,7 @@ fn to8(px: &[[f32; 4]], w: u32, h: u32) -> image::RgbaImage {
 }
 
 fn from8(img: &image::RgbaImage) -> Vec<[f32; 4]> {
-    use lightwarp::view::curvature::from_srgb8;
+    use lightwarp::color::from_srgb8;
     img.pixels()
         .map(|p| [from_srgb8(p[0]), from_srgb8(p[1]), from_srgb8(p[2]), p[3] as f32 / 255.0])
         .collect()

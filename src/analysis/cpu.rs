@@ -2,9 +2,10 @@
 //! `diffusion.wgsl` and `hessian.wgsl`, in plain Rust (rows in parallel with rayon).
 //! Tests hold the GPU to it; on a machine without a GPU it is also the faster path.
 
-use super::{smoothstep, AnalysisParams, Descriptor, Uniforms};
+use super::{AnalysisParams, Descriptor, Uniforms};
 use crate::error::Result;
 use crate::gbuffer::GBuffer;
+use crate::math::smoothstep;
 use rayon::prelude::*;
 
 /// Runs the whole descriptor on the CPU.

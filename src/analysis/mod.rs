@@ -150,7 +150,7 @@ impl AnalysisParams {
                     (0..width * height)
                         .map(|i| {
                             let p = Vec2::new((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
-                            1.0 - smoothstep(0.0, r, p.distance(c))
+                            1.0 - crate::math::smoothstep(0.0, r, p.distance(c))
                         })
                         .collect(),
                 ))
@@ -164,12 +164,6 @@ fn load_importance(path: &Path, width: u32, height: u32) -> Result<Vec<f32>> {
     let grey =
         image::imageops::resize(&img.to_luma32f(), width, height, image::imageops::FilterType::Triangle);
     Ok(grey.into_raw().into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
-}
-
-/// GLSL/WGSL smoothstep, shared by the CPU twin.
-pub fn smoothstep(lo: f32, hi: f32, x: f32) -> f32 {
-    let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// The descriptor read back to the CPU (or made by the CPU twin).

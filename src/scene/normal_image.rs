@@ -242,7 +242,7 @@ impl NormalImage {
 fn decode(v: Vec3, encoding: NormalEncoding) -> Vec3 {
     match encoding {
         NormalEncoding::Signed => v,
-        NormalEncoding::Srgb => v.map(crate::view::curvature::linear_to_srgb) * 2.0 - 1.0,
+        NormalEncoding::Srgb => v.map(crate::color::linear_to_srgb) * 2.0 - 1.0,
         NormalEncoding::Linear | NormalEncoding::Auto => v * 2.0 - 1.0,
     }
 }
@@ -450,7 +450,7 @@ fn read_albedo(path: &Path, w: u32, h: u32) -> Result<Vec<Vec3>> {
             if float {
                 c
             } else {
-                c.map(crate::view::curvature::srgb_to_linear)
+                c.map(crate::color::srgb_to_linear)
             }
         })
         .collect())

@@ -181,7 +181,7 @@ pub struct Rgb8(pub [u8; 3]);
 impl Rgb8 {
     /// The colour in linear RGB.
     pub fn linear(self) -> Vec3 {
-        Vec3::from(self.0.map(crate::view::curvature::from_srgb8))
+        Vec3::from(self.0.map(crate::color::from_srgb8))
     }
 }
 

@@ -5,6 +5,7 @@
 //! centre column of the map (u = 0.5) is the −z direction, the one a camera at azimuth 0
 //! looks along; latitude θ = acos(y), row 0 is the zenith.
 
+pub use crate::color::luminance;
 use crate::error::{Error, Result};
 use glam::{DVec3, Vec3};
 use std::f32::consts::PI;
@@ -32,11 +33,6 @@ pub struct Light {
 
 /// Largest radiance kept: the GPU copy of the map is half float.
 pub const MAX_RADIANCE: f32 = 65000.0;
-
-/// Rec. 709 luminance.
-pub fn luminance(c: Vec3) -> f32 {
-    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
-}
 
 /// Direction of the centre of texel (x, y).
 pub fn texel_dir(x: f32, y: f32, width: u32, height: u32) -> Vec3 {
@@ -142,7 +138,7 @@ impl Environment {
             lights.iter().fold(base, |c, &(dir, radius, colour)| {
                 let angle = d.dot(dir.normalize()).clamp(-1.0, 1.0).acos();
                 // Soft-edged disc: full inside, smooth falloff over a fifth of its radius.
-                c + colour * crate::analysis::smoothstep(radius * 1.2, radius * 0.8, angle)
+                c + colour * crate::math::smoothstep(radius * 1.2, radius * 0.8, angle)
             })
         })
     }
@@ -156,7 +152,7 @@ impl Environment {
             let ground = Vec3::new(0.12, 0.1, 0.08) * (0.5 + 0.5 * (1.0 + d.y).max(0.0));
             let base = if d.y >= 0.0 { sky } else { ground };
             let angle = d.dot(sun).clamp(-1.0, 1.0).acos();
-            base + Vec3::new(1.0, 0.92, 0.8) * 250.0 * crate::analysis::smoothstep(0.05, 0.035, angle)
+            base + Vec3::new(1.0, 0.92, 0.8) * 250.0 * crate::math::smoothstep(0.05, 0.035, angle)
         })
     }
 

@@ -3,6 +3,7 @@
 //! creases black by max(ws, wc).
 
 use crate::analysis::Descriptor;
+use crate::color::to_srgb8;
 use crate::gbuffer::GBuffer;
 use image::RgbaImage;
 
@@ -53,35 +54,6 @@ pub fn diverging(t: f32) -> [f32; 3] {
     let k = (x.floor() as usize).min(STOPS.len() - 2);
     let f = x - k as f32;
     std::array::from_fn(|c| STOPS[k][c] * (1.0 - f) + STOPS[k + 1][c] * f)
-}
-
-/// Linear [0, 1] to the sRGB transfer curve (a display value in [0, 1]).
-pub fn linear_to_srgb(v: f32) -> f32 {
-    let v = v.clamp(0.0, 1.0);
-    if v <= 0.0031308 {
-        v * 12.92
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
-}
-
-/// The sRGB transfer curve's inverse: a display value in [0, 1] to linear.
-pub fn srgb_to_linear(s: f32) -> f32 {
-    if s <= 0.04045 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// Linear to sRGB, 8 bits.
-pub fn to_srgb8(v: f32) -> u8 {
-    (linear_to_srgb(v) * 255.0 + 0.5) as u8
-}
-
-/// sRGB 8-bit to linear.
-pub fn from_srgb8(v: u8) -> f32 {
-    srgb_to_linear(v as f32 / 255.0)
 }
 
 /// Renders the curvature view. `supersample` is how many pixels of `desc` make one output

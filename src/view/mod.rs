@@ -15,7 +15,7 @@ pub fn downsample(img: &RgbaImage, k: u32) -> RgbaImage {
     if k <= 1 {
         return img.clone();
     }
-    let lut: Vec<f32> = (0..256).map(|v| curvature::from_srgb8(v as u8)).collect();
+    let lut: Vec<f32> = (0..256).map(|v| crate::color::from_srgb8(v as u8)).collect();
     let (w, h) = (img.width() / k, img.height() / k);
     RgbaImage::from_fn(w, h, |x, y| {
         let mut sum = [0.0f32; 4];
@@ -31,7 +31,7 @@ pub fn downsample(img: &RgbaImage, k: u32) -> RgbaImage {
         }
         let n = (k * k) as f32;
         let a = sum[3] / n;
-        let rgb = |c: usize| if a > 0.0 { curvature::to_srgb8(sum[c] / n / a) } else { 0 };
+        let rgb = |c: usize| if a > 0.0 { crate::color::to_srgb8(sum[c] / n / a) } else { 0 };
         image::Rgba([rgb(0), rgb(1), rgb(2), (a * 255.0 + 0.5) as u8])
     })
 }

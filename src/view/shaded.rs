@@ -1,7 +1,7 @@
 //! The shaded view: exposure, tone mapping and the sRGB transfer, once, at the end.
 
-use super::curvature::to_srgb8;
 use super::Background;
+use crate::color::to_srgb8;
 use crate::gbuffer::GBuffer;
 use image::RgbaImage;
 

@@ -9,9 +9,6 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 
-/// File colours are picture colours (sRGB); meshes carry linear ones.
-pub(crate) use crate::view::curvature::srgb_to_linear;
-
 use crate::error::{Error, Result};
 use crate::scene::Mesh;
 use std::path::Path;

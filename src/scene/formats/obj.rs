@@ -1,7 +1,7 @@
 //! Wavefront OBJ (through tobj): triangulated, all objects merged, MTL Kd and vertex
 //! colours as base colours.
 
-use super::srgb_to_linear;
+use crate::color::srgb_to_linear;
 use crate::error::{Error, Result};
 use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;

@@ -2,7 +2,8 @@
 //! prefixes; `#` comments; polygons fanned into triangles. Colours as 0–1 floats or 0–255
 //! integers (sRGB).
 
-use super::{fan, srgb_to_linear};
+use super::fan;
+use crate::color::srgb_to_linear;
 use crate::error::{Error, Result};
 use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;

@@ -2,7 +2,8 @@
 //! (`nx ny nz`) and colours (`red green blue`, integer or float, sRGB) and the faces' index
 //! lists (polygons fanned into triangles); other elements and properties are skipped.
 
-use super::{fan, srgb_to_linear};
+use super::fan;
+use crate::color::srgb_to_linear;
 use crate::error::{Error, Result};
 use crate::scene::mesh::IndexedMesh;
 use crate::scene::Mesh;
