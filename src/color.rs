@@ -53,7 +53,7 @@ fn lab_finv(t: f32) -> f32 {
     }
 }
 
-/// Linear RGB → CIELab (D65), with [`cbrt_fast`](crate::math::cbrt_fast) so that pixel loops calling it vectorize.
+/// Linear RGB → CIELab (D65), with [`cbrt_fast`] so that pixel loops calling it vectorize.
 #[inline(always)]
 pub fn rgb_to_lab(c: [f32; 3]) -> [f32; 3] {
     let x = (0.4124564 * c[0] + 0.3575761 * c[1] + 0.1804375 * c[2]) / 0.95047;

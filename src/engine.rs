@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::gbuffer::{GBufferPass, GpuGBuffer, GpuMesh};
 use crate::gpu::{BackendChoice, Gpu};
 use crate::scene::{Camera, Mesh, NormalMode};
-use crate::shading::shade::ShadingPass;
+use crate::shading::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
 use crate::stylize::quantize::QuantizePass;
 use std::sync::{Arc, Mutex};
@@ -45,7 +45,7 @@ pub struct Engine {
 /// An environment ready to shade with, and the warnings its loading gave.
 pub struct PreparedEnv {
     /// The uploaded map and its lights.
-    pub env: crate::shading::shade::GpuEnv,
+    pub env: crate::shading::GpuEnv,
     /// Warnings for the user (clamped texels).
     pub warnings: Vec<String>,
 }

@@ -8,14 +8,14 @@ use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
-use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide, UpAxis};
-use crate::shading::shade::{GpuEnv, ShadeParams};
+use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide};
+use crate::shading::{env_from_world, GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
 use crate::stylize::quantize::QuantizeParams;
 use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Tonemap};
 use crate::{export, GBuffer};
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -545,17 +545,6 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option
         files.push((raw, export::encode_raw(raw, gb, desc)?));
     }
     export::write_files(&files)
-}
-
-/// The environment frame from world space: the map's y axis is the model's up axis, and
-/// the map turns by `rotate` degrees about it.
-pub fn env_from_world(up: UpAxis, rotate: f32) -> Mat3 {
-    let axes = match up {
-        UpAxis::Y => Mat3::IDENTITY,
-        // World (x, y, z) with z up → environment (x, z, −y).
-        UpAxis::Z => Mat3::from_cols(Vec3::X, -Vec3::Z, Vec3::Y),
-    };
-    Mat3::from_rotation_y(-rotate.to_radians()) * axes
 }
 
 /// Loads (or builds) the environment, exposed; returns it and warnings for the user.

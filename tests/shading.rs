@@ -10,8 +10,8 @@ use lightwarp::gbuffer::GpuGBuffer;
 use lightwarp::gpu::readback;
 use lightwarp::scene::{procedural, CameraSpec, Mesh, NormalMode};
 use lightwarp::shading::env::{luminance, Environment};
-use lightwarp::shading::shade::{self, GpuEnv, ShadeParams};
 use lightwarp::shading::Material;
+use lightwarp::shading::{self as shade, GpuEnv, ShadeParams};
 use lightwarp::stylize::contrast;
 use lightwarp::{AnalysisParams, Descriptor, Engine, GBuffer};
 use std::path::Path;
@@ -163,7 +163,7 @@ fn gpu_shading_matches_the_cpu_twin() {
         let genv = GpuEnv::upload(&e.gpu, &env, &lights);
         for name in ["diffuse", "plastic", "brushed"] {
             let p = ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY);
-            let (g, c) = (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu(&s.gb, &s.desc, &p, &lights));
+            let (g, c) = (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, &s.desc, &p, &lights));
             let peak = c.iter().map(|v| v[0].max(v[1]).max(v[2])).fold(0.0, f32::max);
             let worst = g
                 .iter()

@@ -1,5 +1,5 @@
 //! **analysis**: the paper's view-centred multi-scale shape descriptor (Section 4,
-//! Algorithm 1), on the GPU ([`descriptor`]) and as a plain-Rust twin ([`cpu`]).
+//! Algorithm 1), on the GPU ([`gpu`]) and as a plain-Rust twin ([`cpu`]).
 //!
 //! Three passes, named the same in Rust, WGSL and GPU labels:
 //! - `edges`: ws (Sobel on depth), wc (dihedral angle), conductance c = 1 - max(ws, wc),
@@ -11,14 +11,14 @@
 //! height, so the same view at another resolution gives the same numbers.
 
 pub mod cpu;
-pub mod descriptor;
+pub mod gpu;
 
 use crate::error::{Error, Result};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec2;
 use std::path::{Path, PathBuf};
 
-pub use descriptor::{AnalysisPasses, GpuDescriptor, StageTime, StageTimes};
+pub use gpu::{AnalysisPasses, GpuDescriptor, StageTime, StageTimes};
 
 /// Where the diffusion keeps fine detail (Section 4.3, Figure 6 right).
 #[derive(Clone, Debug, Default)]

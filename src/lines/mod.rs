@@ -1,4 +1,4 @@
-//! **lines**: silhouettes and creases as vector polylines ([`extract`]), stroked with
+//! **lines**: silhouettes and creases as vector polylines ([`mod@extract`]), stroked with
 //! tiny-skia ([`stroke`]) and written as SVG ([`svg`]).
 //!
 //! Coordinates are in pixels of the picture: x right, y down, (0, 0) the top-left corner

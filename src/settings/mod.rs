@@ -1,6 +1,6 @@
 //! **settings**: every option of the pipeline, declared once.
 //!
-//! Each option is one line of the [`settings!`] table below: its section and key (the
+//! Each option is one line of the `settings!` table below: its section and key (the
 //! preset's `[section] key`), its type, its default, its range, its command-line flag and
 //! its one-line doc. From that line come the field of [`Settings`], the flag of every verb
 //! that takes the section (`cli`), preset and `--set` parsing and checking ([`crate::style`]),
@@ -429,7 +429,7 @@ impl Settings {
     }
 }
 
-/// "unknown key 'table.key' (valid in [table]: …)" or "unknown table [t]".
+/// `unknown key 'table.key' (valid in [table]: …)` or `unknown table [t]`.
 pub fn unknown_key(name: &str) -> String {
     let table = name.split('.').next().unwrap_or("");
     let valid: Vec<&str> = OPTIONS.iter().filter(|o| o.section == table).map(|o| o.key).collect();

@@ -2,7 +2,8 @@
 //!
 //! The extension chooses the reader; the first bytes must agree with it, so a PLY saved as
 //! `.obj` is named for what it is instead of failing with a parser's riddle. Every reader
-//! ends in [`Mesh::validate`], so all formats share one set of checks.
+//! ends in [`crate::scene::mesh::IndexedMesh::into_mesh`], so all formats share one set of
+//! checks and the welding.
 
 pub mod gltf;
 pub mod obj;

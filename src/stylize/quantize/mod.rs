@@ -2,11 +2,11 @@
 //! iterated separable bilateral filter abstracts the image; DoG edges come from the
 //! abstraction after `edge_iterations`; soft quantization of L into `levels` bins with a
 //! sharpness adapted to the luminance gradient; back to RGB. GPU passes in
-//! `shaders/quantize.wgsl` ([`gpu`]); [`cpu`] is their twin. This file holds what both
+//! `shaders/quantize.wgsl` ([`mod@gpu`]); [`mod@cpu`] is their twin. This file holds what both
 //! share: the parameters, the uniform block and the filter taps.
 
-mod cpu;
-mod gpu;
+pub mod cpu;
+pub mod gpu;
 
 pub use cpu::{cpu, cpu_image, soft_quantize};
 pub use gpu::QuantizePass;

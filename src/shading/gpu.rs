@@ -1,124 +1,14 @@
-//! Eq. 2 per pixel: the GPU pass ([`ShadingPass`]) and its CPU twin ([`cpu`]).
-//!
-//! L'(p → e) = Σ_lights ρ(e, W⁻¹(ℓ')) ⟨n · W⁻¹(ℓ')⟩ E(ℓ') J(ℓ'), where E is a light's power and
-//! both ℓ' and W⁻¹(ℓ') must lie in the hemisphere around n. Mirror and glass look the
-//! environment up at the warped reflected and refracted directions instead (Eq. 1).
+//! Eq. 2 on the GPU (`shaders/shading.wgsl`): the environment uploaded ([`GpuEnv`]) and the
+//! compiled pass ([`ShadingPass`]).
 
-use super::brdf::{self, Material};
 use super::env::{Environment, Light};
-use crate::analysis::Descriptor;
+use super::ShadeParams;
 use crate::error::Result;
-use crate::gbuffer::{GBuffer, GpuGBuffer};
+use crate::gbuffer::GpuGBuffer;
 use crate::gpu::compute::{self, bind, sampler, storage, texture, uniform};
 use crate::gpu::Gpu;
-use crate::scene::{Camera, Projection};
-use crate::warping::{self, Frame};
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat3, Vec2, Vec3};
 use wgpu::util::DeviceExt;
-
-/// What the shading needs besides the G-buffer and the descriptor.
-#[derive(Clone, Copy, Debug)]
-pub struct ShadeParams {
-    /// Warp magnitude α (0: no warping).
-    pub alpha: f32,
-    /// The material.
-    pub material: Material,
-    /// Rotation from view space to the environment frame.
-    pub env_from_view: Mat3,
-    /// Orthographic projection (the eye direction is then +z everywhere).
-    pub ortho: bool,
-    /// tan(fov_y / 2) of a perspective camera.
-    pub tan_half: f32,
-    /// Width / height.
-    pub aspect: f32,
-}
-
-impl ShadeParams {
-    /// Parameters for `camera`, with the environment frame `env_from_world`.
-    pub fn new(alpha: f32, material: Material, camera: &Camera, env_from_world: Mat3) -> ShadeParams {
-        let view_rot = Mat3::from_mat4(camera.view);
-        let (ortho, tan_half) = match camera.projection {
-            Projection::Ortho { .. } => (true, 0.0),
-            Projection::Perspective { fov_y } => (false, (fov_y.to_radians() * 0.5).tan()),
-        };
-        ShadeParams {
-            alpha,
-            material,
-            env_from_view: env_from_world * view_rot.transpose(),
-            ortho,
-            tan_half,
-            aspect: camera.width as f32 / camera.height as f32,
-        }
-    }
-
-    /// The lights turned into view space.
-    pub fn view_lights(&self, lights: &[Light]) -> Vec<Light> {
-        let view_from_env = self.env_from_view.transpose();
-        lights.iter().map(|l| Light { dir: (view_from_env * l.dir).normalize(), power: l.power }).collect()
-    }
-
-    /// Direction towards the camera through the centre of pixel (x, y) of a w x h image.
-    pub fn eye(&self, x: u32, y: u32, w: u32, h: u32) -> Vec3 {
-        if self.ortho {
-            return Vec3::Z;
-        }
-        let ndc = Vec2::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / h as f32 * 2.0);
-        -Vec3::new(ndc.x * self.tan_half * self.aspect, ndc.y * self.tan_half, -1.0).normalize()
-    }
-}
-
-/// A tangent along the principal direction u, in the tangent plane of n.
-pub fn tangent(n: Vec3, u: Vec2) -> Vec3 {
-    let u3 = u.extend(0.0);
-    let t = u3 - n * n.dot(u3);
-    if t.length_squared() < 1e-8 {
-        return n.cross(if n.x.abs() > 0.9 { Vec3::Y } else { Vec3::X }).normalize();
-    }
-    t.normalize()
-}
-
-/// One pixel of Eq. 2 with the BRDF materials (the CPU twin of shading.wgsl's loop).
-pub fn shade_brdf(p: &ShadeParams, n: Vec3, e: Vec3, base: Vec3, curv: [f32; 4], lights: &[Light]) -> Vec3 {
-    let (rd, rs) = p.material.reflectances(base);
-    let frame = Frame { u: Vec2::new(curv[2], curv[3]) };
-    let lam = warping::lambdas(p.alpha, curv[0], curv[1]);
-    let t = tangent(n, frame.u);
-    let mut out = Vec3::ZERO;
-    for light in lights {
-        if n.dot(light.dir) <= 0.0 {
-            continue;
-        }
-        let local = frame.to_local(light.dir);
-        // No warp, no round trip through the frame: α = 0 is exactly the unwarped sum.
-        let l = if lam == Vec2::ONE { light.dir } else { frame.to_view(warping::warp_inv(local, lam)) };
-        if n.dot(l) <= 0.0 {
-            continue;
-        }
-        out += brdf::ashikhmin(&p.material, rd, rs, n, t, l, e) * light.power * warping::jacobian(local, lam);
-    }
-    out
-}
-
-/// The CPU twin of the shading pass for BRDF materials: (radiance, λu λv) per pixel.
-pub fn cpu(gb: &GBuffer, desc: &Descriptor, params: &ShadeParams, lights: &[Light]) -> Vec<[f32; 4]> {
-    let view_lights = params.view_lights(lights);
-    (0..gb.texels.len())
-        .map(|i| {
-            let t = gb.texels[i];
-            if t[3] <= 0.0 {
-                return [0.0, 0.0, 0.0, 1.0];
-            }
-            let (x, y) = (i as u32 % gb.width, i as u32 / gb.width);
-            let e = params.eye(x, y, gb.width, gb.height);
-            let base = Vec3::from_slice(&gb.albedo[i][..3]);
-            let c = desc.curv[i];
-            let l = shade_brdf(params, Vec3::new(t[0], t[1], t[2]), e, base, c, &view_lights);
-            let lam = warping::lambdas(params.alpha, c[0], c[1]);
-            [l.x, l.y, l.z, lam.x * lam.y]
-        })
-        .collect()
-}
 
 /// An environment on the GPU: the map (half float, for mirror and glass); its lights stay
 /// in the environment frame and are turned into view space for each view.

@@ -1,29 +1,8 @@
-//! Eq. 3: L'γ = (λu λv)^γ L', the curvature-dependent contrast exaggeration (Section 6.2).
-//! γ ∈ [−1, 1]; where κu = κv = 0 (or α = 0) λu λv = 1 and nothing changes.
-//! `shaders/contrast.wgsl` is the GPU pass; [`cpu`] its twin.
+//! Eq. 3 on the GPU (`shaders/contrast.wgsl`).
 
-use crate::error::{Error, Result};
 use crate::gpu::compute::{self, bind, storage, uniform};
 use crate::gpu::Gpu;
 use bytemuck::{Pod, Zeroable};
-
-/// Checks γ's range.
-pub fn check_gamma(gamma: f32) -> Result<()> {
-    if !(-1.0..=1.0).contains(&gamma) {
-        return Err(Error::Invalid(format!("--gamma {gamma} is out of range (-1 to 1)")));
-    }
-    Ok(())
-}
-
-/// The CPU twin: scales each (r, g, b, λu λv) in place.
-pub fn cpu(radiance: &mut [[f32; 4]], gamma: f32) {
-    for r in radiance {
-        let k = r[3].powf(gamma);
-        r[0] *= k;
-        r[1] *= k;
-        r[2] *= k;
-    }
-}
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -47,7 +26,7 @@ impl ContrastPass {
         let pipeline = compute::pipeline(
             gpu,
             "lightwarp.stylize.contrast",
-            include_str!("../../shaders/contrast.wgsl"),
+            include_str!("../../../shaders/contrast.wgsl"),
             &[&layout],
         );
         ContrastPass { pipeline, layout }
