@@ -4,6 +4,7 @@
 struct Contrast {
     count: u32,
     gamma: f32,
+    _pad: vec2<u32>,         // the Rust block is 16 bytes (the smallest uniform binding)
 }
 
 @group(0) @binding(0) var<uniform> C: Contrast;

@@ -6,7 +6,7 @@
 //! Rows run downwards (row 0 is the top of the picture); vectors are in view space (y up).
 
 use crate::error::{Error, Result};
-use crate::gpu::{readback, Gpu};
+use crate::gpu::{compute, readback, Gpu};
 use crate::scene::{normals, Camera, Mesh, NormalMode};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -127,7 +127,7 @@ impl GpuGBuffer {
                 texture.size(),
             )
         };
-        write(&out.texture, bytemuck::cast_slice(&gb.texels), 16);
+        write(&out.texture, bytemuck::cast_slice(&gb.texels), compute::TEXEL_BYTES as u32);
         let albedo: Vec<half::f16> = gb.albedo.iter().flatten().map(|&v| half::f16::from_f32(v)).collect();
         write(&out.albedo, bytemuck::cast_slice(&albedo), 8);
         out
@@ -135,7 +135,7 @@ impl GpuGBuffer {
 
     /// Reads the G-buffer back.
     pub fn download(&self, gpu: &Gpu) -> Result<GBuffer> {
-        let bytes = readback::read_texture(gpu, &self.texture, 16)?;
+        let bytes = readback::read_texture(gpu, &self.texture, compute::TEXEL_BYTES as u32)?;
         let albedo: Vec<half::f16> =
             bytemuck::pod_collect_to_vec(&readback::read_texture(gpu, &self.albedo, 8)?);
         Ok(GBuffer {
@@ -162,6 +162,16 @@ struct CameraUniform {
     view: [[f32; 4]; 4],
     proj: [[f32; 4]; 4],
 }
+
+crate::mirrors_wgsl!(CameraUniform, 128);
+
+/// `CameraUniform` is `Camera` of gbuffer.wgsl.
+pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
+    file: "gbuffer.wgsl",
+    source: include_str!("../shaders/gbuffer.wgsl"),
+    wgsl: "Camera",
+    size: std::mem::size_of::<CameraUniform>(),
+};
 
 /// A mesh uploaded for rasterization: one vertex per face corner (normals may be split).
 pub struct GpuMesh {

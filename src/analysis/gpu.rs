@@ -4,7 +4,7 @@
 use super::{AnalysisParams, Descriptor};
 use crate::error::Result;
 use crate::gbuffer::GpuGBuffer;
-use crate::gpu::compute::{self, bind, storage, texture, uniform};
+use crate::gpu::compute::{self, bind, storage, texture, uniform, TEXEL_BYTES, WORKGROUP};
 use crate::gpu::{readback, timer::Timer, Gpu};
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
@@ -12,9 +12,20 @@ use wgpu::util::DeviceExt;
 const COMMON: &str = include_str!("../../shaders/analysis_common.wgsl");
 /// Dynamic-offset stride of the per-step uniform.
 const STEP_STRIDE: u64 = 256;
-const WORKGROUP: u32 = 8;
 /// Pixels per invocation of diffusion.wgsl (BW, BH there).
 const DIFFUSION_BLOCK: (u32, u32) = (8, 16);
+
+/// The per-step uniform (`Step` in diffusion.wgsl): the step index (a `u32`), written every
+/// [`STEP_STRIDE`] bytes and bound as 16 (the smallest uniform binding).
+pub const STEP_MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
+    file: "diffusion.wgsl",
+    source: concat!(
+        include_str!("../../shaders/analysis_common.wgsl"),
+        include_str!("../../shaders/diffusion.wgsl")
+    ),
+    wgsl: "Step",
+    size: std::mem::size_of::<u32>(),
+};
 
 /// The time of one stage.
 #[derive(Clone, Debug)]
@@ -164,9 +175,12 @@ impl AnalysisPasses {
                 mapped_at_creation: false,
             })
         };
-        let edges = buffer("lightwarp.analysis.edges", 16);
-        let state = [buffer("lightwarp.analysis.state0", 16), buffer("lightwarp.analysis.state1", 16)];
-        let curv = buffer("lightwarp.analysis.curv", 16);
+        let edges = buffer("lightwarp.analysis.edges", TEXEL_BYTES);
+        let state = [
+            buffer("lightwarp.analysis.state0", TEXEL_BYTES),
+            buffer("lightwarp.analysis.state1", TEXEL_BYTES),
+        ];
+        let curv = buffer("lightwarp.analysis.curv", TEXEL_BYTES);
         let steps = u.iterations;
         let step_data: Vec<u8> = (0..steps.max(1))
             .flat_map(|s| {

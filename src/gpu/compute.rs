@@ -104,6 +104,16 @@ pub fn bind(
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
 }
 
+/// The side of a 2D workgroup: every image pass's shader says `@workgroup_size(8, 8)`
+/// (tests/uniforms.rs checks the shaders against it).
+pub const WORKGROUP: u32 = 8;
+
+/// Invocations of a 1D workgroup (`@workgroup_size(64)` in contrast.wgsl).
+pub const WORKGROUP_1D: u32 = 64;
+
+/// Bytes of one `vec4<f32>` texel: G-buffer texels and the analysis buffers.
+pub const TEXEL_BYTES: u64 = 16;
+
 /// Workgroups of `size` covering `n` items.
 pub fn groups(n: u32, size: u32) -> u32 {
     n.div_ceil(size)

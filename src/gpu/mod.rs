@@ -2,6 +2,7 @@
 
 pub mod compute;
 pub mod context;
+pub mod mirror;
 pub mod readback;
 pub mod timer;
 

@@ -76,6 +76,20 @@ struct Uniforms {
     env_from_view: [[f32; 4]; 3],
 }
 
+crate::mirrors_wgsl!(Uniforms, 112);
+
+/// The pass's shader: the warp's functions, then Eq. 2.
+const SOURCE: &str =
+    concat!(include_str!("../../shaders/warping.wgsl"), "\n", include_str!("../../shaders/shading.wgsl"));
+
+/// `Uniforms` is `Shade` of shading.wgsl.
+pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
+    file: "shading.wgsl",
+    source: SOURCE,
+    wgsl: "Shade",
+    size: std::mem::size_of::<Uniforms>(),
+};
+
 /// The compiled shading pipeline.
 pub struct ShadingPass {
     pipeline: wgpu::ComputePipeline,
@@ -101,12 +115,7 @@ impl ShadingPass {
                 storage(7, false),
             ],
         );
-        let source = format!(
-            "{}\n{}",
-            include_str!("../../shaders/warping.wgsl"),
-            include_str!("../../shaders/shading.wgsl")
-        );
-        let pipeline = compute::pipeline(gpu, "lightwarp.shading", &source, &[&layout]);
+        let pipeline = compute::pipeline(gpu, "lightwarp.shading", SOURCE, &[&layout]);
         let sampler = gpu.device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("lightwarp.shading.env"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -172,7 +181,7 @@ impl ShadingPass {
             ],
         );
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        let groups = (compute::groups(w, 8), compute::groups(h, 8));
+        let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(h, compute::WORKGROUP));
         let stamps = timer.map(|(t, k)| t.compute(k));
         compute::dispatch(&mut enc, "lightwarp.shading", (&self.pipeline, &group), groups, stamps);
         gpu.queue.submit([enc.finish()]);

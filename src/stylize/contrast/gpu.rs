@@ -12,6 +12,16 @@ struct Uniforms {
     pad: [u32; 2],
 }
 
+crate::mirrors_wgsl!(Uniforms, 16);
+
+/// `Uniforms` is `Contrast` of contrast.wgsl.
+pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
+    file: "contrast.wgsl",
+    source: include_str!("../../../shaders/contrast.wgsl"),
+    wgsl: "Contrast",
+    size: std::mem::size_of::<Uniforms>(),
+};
+
 /// The compiled contrast pipeline.
 pub struct ContrastPass {
     pipeline: wgpu::ComputePipeline,
@@ -45,8 +55,8 @@ impl ContrastPass {
         let ubuf = compute::uniform_buffer(gpu, "lightwarp.stylize.contrast", &u);
         let group = bind(gpu, &self.layout, &[ubuf.as_entire_binding(), radiance.as_entire_binding()]);
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        // 2D dispatch: a 1920x1080 image needs more than 65535 groups of 64 in x.
-        let n = compute::groups(count, 64);
+        // 2D dispatch: a 1920x1080 image needs more than 65535 groups of WORKGROUP_1D in x.
+        let n = compute::groups(count, compute::WORKGROUP_1D);
         let stamps = timer.map(|(t, k)| t.compute(k));
         compute::dispatch(
             &mut enc,

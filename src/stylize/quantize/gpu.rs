@@ -121,7 +121,7 @@ impl QuantizePass {
         let bufs = cache.as_ref().expect("made above");
         gpu.queue.write_buffer(&bufs.input, 0, picture.as_raw());
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        let groups = (compute::groups(w, 8), compute::groups(h, 8));
+        let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(h, compute::WORKGROUP));
         let base = p.uniforms(w, h);
         let stages = std::cell::RefCell::new(Vec::new());
         // Lab is in plane 0 between passes (each bilateral iteration goes 0 → 1 → 0); a pass
