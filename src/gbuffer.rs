@@ -163,15 +163,14 @@ struct CameraUniform {
     proj: [[f32; 4]; 4],
 }
 
-crate::mirrors_wgsl!(CameraUniform, 128);
-
-/// `CameraUniform` is `Camera` of gbuffer.wgsl.
-pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
-    file: "gbuffer.wgsl",
-    source: include_str!("../shaders/gbuffer.wgsl"),
-    wgsl: "Camera",
-    size: std::mem::size_of::<CameraUniform>(),
-};
+crate::mirrors_wgsl!(
+    MIRROR,
+    CameraUniform,
+    128,
+    "Camera",
+    "gbuffer.wgsl",
+    include_str!("../shaders/gbuffer.wgsl")
+);
 
 /// A mesh uploaded for rasterization: one vertex per face corner (normals may be split).
 pub struct GpuMesh {

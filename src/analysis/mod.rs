@@ -82,15 +82,14 @@ pub struct Uniforms {
     per_height: f32,
 }
 
-crate::mirrors_wgsl!(Uniforms, 48);
-
-/// [`Uniforms`] is `Params` of analysis_common.wgsl.
-pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
-    file: "analysis_common.wgsl",
-    source: include_str!("../../shaders/analysis_common.wgsl"),
-    wgsl: "Params",
-    size: std::mem::size_of::<Uniforms>(),
-};
+crate::mirrors_wgsl!(
+    MIRROR,
+    Uniforms,
+    48,
+    "Params",
+    "analysis_common.wgsl",
+    include_str!("../../shaders/analysis_common.wgsl")
+);
 
 /// Guard for g0 near silhouettes: |g| ≤ 1/NZ_MIN (a slope of 87°).
 const NZ_MIN: f32 = 0.05;

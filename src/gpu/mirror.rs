@@ -28,13 +28,18 @@ pub fn all() -> Vec<Mirror> {
     ]
 }
 
-/// Asserts at compile time that `$t` is `$size` bytes, the size of the WGSL struct it
-/// mirrors (checked against the shader by tests/uniforms.rs).
+/// `mirrors_wgsl!(NAME, RustType, SIZE, "WgslStruct", "file.wgsl", SOURCE)`: asserts at
+/// compile time that `RustType` is `SIZE` bytes, and declares `pub const NAME: Mirror` so
+/// that tests/uniforms.rs checks `SIZE` against the shader's own layout.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! mirrors_wgsl {
-    ($t:ty, $size:expr) => {
+    ($name:ident, $t:ty, $size:expr, $wgsl:literal, $file:literal, $source:expr) => {
         const _: () =
             assert!(std::mem::size_of::<$t>() == $size, "a uniform struct no longer matches its WGSL twin");
+
+        #[doc = concat!("`", stringify!($t), "` mirrors `", $wgsl, "` of ", $file, ".")]
+        pub const $name: $crate::gpu::mirror::Mirror =
+            $crate::gpu::mirror::Mirror { file: $file, source: $source, wgsl: $wgsl, size: $size };
     };
 }

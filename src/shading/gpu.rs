@@ -76,19 +76,11 @@ struct Uniforms {
     env_from_view: [[f32; 4]; 3],
 }
 
-crate::mirrors_wgsl!(Uniforms, 112);
-
 /// The pass's shader: the warp's functions, then Eq. 2.
 const SOURCE: &str =
     concat!(include_str!("../../shaders/warping.wgsl"), "\n", include_str!("../../shaders/shading.wgsl"));
 
-/// `Uniforms` is `Shade` of shading.wgsl.
-pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
-    file: "shading.wgsl",
-    source: SOURCE,
-    wgsl: "Shade",
-    size: std::mem::size_of::<Uniforms>(),
-};
+crate::mirrors_wgsl!(MIRROR, Uniforms, 112, "Shade", "shading.wgsl", SOURCE);
 
 /// The compiled shading pipeline.
 pub struct ShadingPass {

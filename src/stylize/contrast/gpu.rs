@@ -12,15 +12,14 @@ struct Uniforms {
     pad: [u32; 2],
 }
 
-crate::mirrors_wgsl!(Uniforms, 16);
-
-/// `Uniforms` is `Contrast` of contrast.wgsl.
-pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
-    file: "contrast.wgsl",
-    source: include_str!("../../../shaders/contrast.wgsl"),
-    wgsl: "Contrast",
-    size: std::mem::size_of::<Uniforms>(),
-};
+crate::mirrors_wgsl!(
+    MIRROR,
+    Uniforms,
+    16,
+    "Contrast",
+    "contrast.wgsl",
+    include_str!("../../../shaders/contrast.wgsl")
+);
 
 /// The compiled contrast pipeline.
 pub struct ContrastPass {

@@ -151,15 +151,14 @@ pub(crate) struct Uniforms {
     taps: [[f32; 4]; TAPS],
 }
 
-crate::mirrors_wgsl!(Uniforms, 1360);
-
-/// `Uniforms` is `Q` of quantize.wgsl.
-pub const MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
-    file: "quantize.wgsl",
-    source: include_str!("../../../shaders/quantize.wgsl"),
-    wgsl: "Q",
-    size: std::mem::size_of::<Uniforms>(),
-};
+crate::mirrors_wgsl!(
+    MIRROR,
+    Uniforms,
+    1360,
+    "Q",
+    "quantize.wgsl",
+    include_str!("../../../shaders/quantize.wgsl")
+);
 
 impl Uniforms {
     /// These uniforms for a pass along `axis` with filter `radius`.
