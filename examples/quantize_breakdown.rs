@@ -41,15 +41,20 @@ fn main() -> lightwarp::Result<()> {
                 continue;
             }
             let (cpu, cpu_min) = median_ms(|| drop(cpu_image(&picture, p)));
-            let (gpu, gpu_min) = median_ms(|| drop(engine.quantize.run(&engine.gpu, &picture, p)));
+            let (gpu, gpu_min) = median_ms(|| drop(engine.quantize.run(&engine.gpu, &picture, p, None)));
             println!(
                 "{w}x{h} {name}: cpu {cpu:.1} ms (min {cpu_min:.1}), gpu {gpu:.1} ms (min {gpu_min:.1})"
             );
-            if let Some(timer) = lightwarp::gpu::timer::Timer::new(&engine.gpu, 40) {
-                let (_, names) = engine.quantize.run_timed(&engine.gpu, &picture, p, Some(&timer))?;
-                let t = timer.read(&engine.gpu, names.len() as u32)?;
-                let parts: Vec<String> =
-                    names.iter().zip(&t).map(|(n, d)| format!("{n} {:.1}", d.as_secs_f64() * 1e3)).collect();
+            let timing = lightwarp::gpu::timer::Timing::new(&engine.gpu, 40, false);
+            engine.quantize.run(&engine.gpu, &picture, p, Some(&timing))?;
+            let parts: Vec<String> = timing
+                .read(&engine.gpu)?
+                .iter()
+                .filter_map(|t| {
+                    Some(format!("{} {:.1}", t.name.rsplit('.').next()?, t.gpu?.as_secs_f64() * 1e3))
+                })
+                .collect();
+            if !parts.is_empty() {
                 println!("  gpu passes (ms): {}", parts.join(", "));
             }
         }

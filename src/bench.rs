@@ -2,10 +2,10 @@
 //! twin. Wall time per stage (each stage submitted and waited for on its own) after a
 //! warm-up frame, median of several runs. Never asserted in tests.
 
-use crate::analysis::{cpu, AnalysisParams, StageTimes};
+use crate::analysis::{cpu, AnalysisParams};
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::gpu::timer::Timer;
+use crate::gpu::timer::Timing;
 use crate::lines::{self, LineParams, LineStyle};
 use crate::scene::{procedural, CameraSpec, NormalMode};
 use crate::shading::{Environment, Material};
@@ -59,7 +59,6 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
     );
     let studio = Environment::studio();
     let env = GpuEnv::upload(&engine.gpu, &studio, &studio.median_cut(54));
-    let timer = Timer::new(&engine.gpu, 2);
     for &(w, h) in &spec.sizes {
         let camera = CameraSpec::default().frame(&mesh.positions, w, h)?;
         let mut rows = Rows::default();
@@ -68,10 +67,10 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let gb = engine.gbuffer(&gpu_mesh, &camera)?;
             engine.gpu.wait();
             let t_gbuffer = t.elapsed();
-            let mut times = StageTimes::default();
-            let desc = engine.analyse(&gb, &params, Some(&mut times))?;
-            let (t_shading, t_contrast) =
-                time_shading(engine, &gb, &desc.curv, &env, &camera, timer.as_ref())?;
+            let timing = Timing::new(&engine.gpu, 3, true);
+            let desc = engine.analyse(&gb, &params, Some(&timing))?;
+            let times = timing.read(&engine.gpu)?;
+            let (t_shading, t_contrast) = time_shading(engine, &gb, &desc.curv, &env, &camera)?;
             let t = Instant::now();
             let _ = desc.download(&engine.gpu)?;
             let t_readback = t.elapsed();
@@ -83,8 +82,9 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
             rows.add("gpu gbuffer", t_gbuffer, None);
-            for st in times.stages {
-                rows.add(&format!("gpu {}", st.name.trim_start_matches("lightwarp.")), st.wall, st.gpu);
+            for st in times {
+                let wall = st.wall.expect("the timing asked for wall times");
+                rows.add(&format!("gpu {}", st.name.trim_start_matches("lightwarp.")), wall, st.gpu);
             }
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
@@ -134,10 +134,10 @@ fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static 
     let full = QuantizeParams::default();
     let light = QuantizeParams { bilateral: None, ..full };
     let t = Instant::now();
-    engine.quantize.run(&engine.gpu, &picture, &full)?;
+    engine.quantize.run(&engine.gpu, &picture, &full, None)?;
     let t_full = t.elapsed();
     let t = Instant::now();
-    engine.quantize.run(&engine.gpu, &picture, &light)?;
+    engine.quantize.run(&engine.gpu, &picture, &light, None)?;
     let t_light = t.elapsed();
     let t = Instant::now();
     crate::stylize::quantize::cpu_image(&picture, &full);
@@ -242,21 +242,18 @@ fn time_shading(
     curv: &wgpu::Buffer,
     env: &GpuEnv,
     camera: &crate::scene::Camera,
-    timer: Option<&Timer>,
 ) -> Result<(Timed, Timed)> {
     let params = ShadeParams::new(0.2, Material::named("plastic")?, camera, glam::Mat3::IDENTITY);
+    let timing = Timing::new(&engine.gpu, 2, false);
     let t = Instant::now();
-    let radiance = engine.shading.run(&engine.gpu, gb, curv, env, &params, timer.map(|t| (t, 0)))?;
+    let radiance = engine.shading.run(&engine.gpu, gb, curv, env, &params, Some(&timing))?;
     engine.gpu.wait();
     let t_shading = t.elapsed();
     let t = Instant::now();
-    engine.contrast.run(&engine.gpu, &radiance, 0.5, timer.map(|t| (t, 1)));
+    engine.contrast.run(&engine.gpu, &radiance, 0.5, Some(&timing));
     engine.gpu.wait();
     let t_contrast = t.elapsed();
-    let ts = match timer {
-        Some(t) => t.read(&engine.gpu, 2)?.into_iter().map(Some).collect(),
-        None => vec![None, None],
-    };
+    let ts: Vec<Option<Duration>> = timing.read(&engine.gpu)?.into_iter().map(|p| p.gpu).collect();
     Ok(((t_shading, ts[0]), (t_contrast, ts[1])))
 }
 

@@ -1,7 +1,7 @@
 //! [`Engine`]: a device and every compiled pipeline, built once and reused for every frame
 //! (a batch or a turntable compiles no shader twice).
 
-use crate::analysis::{AnalysisParams, AnalysisPasses, Descriptor, StageTimes};
+use crate::analysis::{AnalysisParams, AnalysisPasses, Descriptor};
 use crate::error::{Error, Result};
 use crate::gbuffer::{GBufferPass, GpuGBuffer, GpuMesh};
 use crate::gpu::{BackendChoice, Gpu};
@@ -184,9 +184,9 @@ impl Engine {
         &self,
         gb: &GpuGBuffer,
         params: &AnalysisParams,
-        times: Option<&mut StageTimes>,
+        timing: Option<&crate::gpu::timer::Timing>,
     ) -> Result<crate::analysis::GpuDescriptor> {
-        self.analysis.run(&self.gpu, gb, params, times)
+        self.analysis.run(&self.gpu, gb, params, timing)
     }
 
     /// Runs the descriptor and reads it back.

@@ -688,7 +688,7 @@ pub fn quantize_image(
     q.check()?;
     match device.resolve(engine) {
         AnalysisDevice::Cpu => Ok(crate::stylize::quantize::cpu_image(picture, q)),
-        _ => engine.quantize.run(&engine.gpu, picture, q),
+        _ => engine.quantize.run(&engine.gpu, picture, q, None),
     }
 }
 

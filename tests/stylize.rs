@@ -50,7 +50,7 @@ fn all_outputs(img: &[[f32; 4]], w: u32, h: u32, q: &QuantizeParams) -> Vec<(Str
     let pic = to8(img, w, h);
     let twin = quantize::cpu_image(&pic, q);
     for e in engines() {
-        let gpu = e.quantize.run(&e.gpu, &pic, q).unwrap();
+        let gpu = e.quantize.run(&e.gpu, &pic, q, None).unwrap();
         let d = level_diff(&gpu, &twin);
         assert!(d <= 1, "{}: GPU and CPU twin differ by {d} levels", name(e));
         out.push((name(e), from8(&gpu), 0.05));

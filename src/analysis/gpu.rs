@@ -5,8 +5,7 @@ use super::{AnalysisParams, Descriptor};
 use crate::error::Result;
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::compute::{self, bind, storage, texture, uniform, TEXEL_BYTES, WORKGROUP};
-use crate::gpu::{readback, timer::Timer, Gpu};
-use std::time::{Duration, Instant};
+use crate::gpu::{readback, timer::Timing, Gpu};
 use wgpu::util::DeviceExt;
 
 const COMMON: &str = include_str!("../../shaders/analysis_common.wgsl");
@@ -26,24 +25,6 @@ pub const STEP_MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
     wgsl: "Step",
     size: std::mem::size_of::<u32>(),
 };
-
-/// The time of one stage.
-#[derive(Clone, Debug)]
-pub struct StageTime {
-    /// The stage's GPU label.
-    pub name: &'static str,
-    /// Wall time from recording to completion (the stage submitted and waited for alone).
-    pub wall: Duration,
-    /// GPU time between the pass's timestamps, where the adapter has them.
-    pub gpu: Option<Duration>,
-}
-
-/// Times of each stage when [`AnalysisPasses::run`] is asked to time them.
-#[derive(Clone, Debug, Default)]
-pub struct StageTimes {
-    /// In pipeline order.
-    pub stages: Vec<StageTime>,
-}
 
 /// The descriptor's buffers on the GPU.
 pub struct GpuDescriptor {
@@ -138,149 +119,64 @@ impl AnalysisPasses {
         }
     }
 
-    /// Runs the descriptor on `gb`. With `times`, every stage is submitted and waited for
-    /// on its own and its wall time recorded (for benchmarks); otherwise one submission.
+    /// Runs the descriptor on `gb`. With a `timing` that wants wall times, every stage is
+    /// submitted and waited for on its own; otherwise one submission.
     pub fn run(
         &self,
         gpu: &Gpu,
         gb: &GpuGBuffer,
         params: &AnalysisParams,
-        mut times: Option<&mut StageTimes>,
+        timing: Option<&Timing>,
     ) -> Result<GpuDescriptor> {
         params.check()?;
         let (w, h) = (gb.width(), gb.height());
         let importance = params.importance_values(w, h)?;
         let u = params.uniforms(w, h, gb.footprint, importance.is_some());
-        let device = &gpu.device;
-        let init = |label: &str, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        let params_buf =
-            init("lightwarp.analysis.params", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM);
-        let imp_buf = init(
-            "lightwarp.analysis.importance",
-            bytemuck::cast_slice(importance.as_deref().unwrap_or(&[0.0])),
-            wgpu::BufferUsages::STORAGE,
-        );
-        let n = (w * h) as u64;
-        let buffer = |label: &str, bytes: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: n * bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            })
-        };
-        let edges = buffer("lightwarp.analysis.edges", TEXEL_BYTES);
-        let state = [
-            buffer("lightwarp.analysis.state0", TEXEL_BYTES),
-            buffer("lightwarp.analysis.state1", TEXEL_BYTES),
-        ];
-        let curv = buffer("lightwarp.analysis.curv", TEXEL_BYTES);
+        let bufs = Buffers::new(gpu, &u, importance.as_deref(), w, h);
+        let binds = self.bind_groups(gpu, gb, &bufs);
         let steps = u.iterations;
-        let step_data: Vec<u8> = (0..steps.max(1))
-            .flat_map(|s| {
-                let mut block = vec![0u8; STEP_STRIDE as usize];
-                block[..4].copy_from_slice(&s.to_le_bytes());
-                block
-            })
-            .collect();
-        let step_buf = init("lightwarp.analysis.diffusion.step", &step_data, wgpu::BufferUsages::UNIFORM);
-
-        let gb_view = gb.texture.create_view(&Default::default());
-        let edges_bind = bind(
-            gpu,
-            &self.edges_layout,
-            &[
-                params_buf.as_entire_binding(),
-                wgpu::BindingResource::TextureView(&gb_view),
-                imp_buf.as_entire_binding(),
-                edges.as_entire_binding(),
-                state[0].as_entire_binding(),
-            ],
-        );
-        let ping_pong: Vec<wgpu::BindGroup> = (0..2)
-            .map(|k| {
-                let r = [
-                    params_buf.as_entire_binding(),
-                    state[k].as_entire_binding(),
-                    state[1 - k].as_entire_binding(),
-                ];
-                bind(gpu, &self.diffusion_layout, &r)
-            })
-            .collect();
-        let step_bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lightwarp.analysis.diffusion.step"),
-            layout: &self.step_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &step_buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(16),
-                }),
-            }],
-        });
-        let last = (steps % 2) as usize;
-        let hessian_bind = bind(
-            gpu,
-            &self.hessian_layout,
-            &[params_buf.as_entire_binding(), state[last].as_entire_binding(), curv.as_entire_binding()],
-        );
         let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
         // diffusion.wgsl: each invocation walks a block of BLOCK.0 x BLOCK.1 pixels.
         let diffusion_groups =
             (w.div_ceil(DIFFUSION_BLOCK.0 * WORKGROUP), h.div_ceil(DIFFUSION_BLOCK.1 * WORKGROUP));
-
-        let timer = times.as_ref().and_then(|_| Timer::new(gpu, 3));
-        let mut enc = device.create_command_encoder(&Default::default());
-        let mut k = 0;
-        let mut stage =
-            |enc: &mut wgpu::CommandEncoder, name: &'static str, record: &dyn Fn(&mut wgpu::ComputePass)| {
-                let start = Instant::now();
-                {
-                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(name),
-                        timestamp_writes: timer.as_ref().map(|t| t.compute(k)),
-                    });
-                    record(&mut pass);
-                }
-                k += 1;
-                if let Some(t) = times.as_deref_mut() {
-                    let done = std::mem::replace(enc, device.create_command_encoder(&Default::default()));
-                    gpu.queue.submit([done.finish()]);
-                    gpu.wait();
-                    t.stages.push(StageTime { name, wall: start.elapsed(), gpu: None });
-                }
-            };
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let stage = |enc: &mut wgpu::CommandEncoder,
+                     name: &'static str,
+                     record: &dyn Fn(&mut wgpu::ComputePass)| {
+            {
+                let timestamp_writes = timing.and_then(|t| t.compute(name));
+                let mut pass = enc
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(name), timestamp_writes });
+                record(&mut pass);
+            }
+            if let Some(t) = timing.filter(|t| t.wants_wall()) {
+                let done = std::mem::replace(enc, gpu.device.create_command_encoder(&Default::default()));
+                gpu.queue.submit([done.finish()]);
+                gpu.wait();
+                t.end_wall();
+            }
+        };
         stage(&mut enc, "lightwarp.analysis.edges", &|pass| {
             pass.set_pipeline(&self.edges);
-            pass.set_bind_group(0, &edges_bind, &[]);
+            pass.set_bind_group(0, &binds.edges, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         stage(&mut enc, "lightwarp.analysis.diffusion", &|pass| {
             pass.set_pipeline(&self.diffusion);
             for s in 0..steps {
-                pass.set_bind_group(0, &ping_pong[(s % 2) as usize], &[]);
-                pass.set_bind_group(1, &step_bind, &[(s as u64 * STEP_STRIDE) as u32]);
+                pass.set_bind_group(0, &binds.ping_pong[(s % 2) as usize], &[]);
+                pass.set_bind_group(1, &binds.step, &[(s as u64 * STEP_STRIDE) as u32]);
                 pass.dispatch_workgroups(diffusion_groups.0, diffusion_groups.1, 1);
             }
         });
         stage(&mut enc, "lightwarp.analysis.hessian", &|pass| {
             pass.set_pipeline(&self.hessian);
-            pass.set_bind_group(0, &hessian_bind, &[]);
+            pass.set_bind_group(0, &binds.hessian, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         gpu.queue.submit([enc.finish()]);
-        if let (Some(timer), Some(t)) = (&timer, times) {
-            for (st, d) in t.stages.iter_mut().zip(timer.read(gpu, 3)?) {
-                st.gpu = Some(d);
-            }
-        }
+        let last = (steps % 2) as usize;
+        let Buffers { edges, state, curv, .. } = bufs;
         Ok(GpuDescriptor {
             width: w,
             height: h,
@@ -289,4 +185,115 @@ impl AnalysisPasses {
             curv,
         })
     }
+
+    /// The bind groups of the three stages over `bufs`.
+    fn bind_groups(&self, gpu: &Gpu, gb: &GpuGBuffer, bufs: &Buffers) -> BindGroups {
+        let gb_view = gb.texture.create_view(&Default::default());
+        let edges = bind(
+            gpu,
+            &self.edges_layout,
+            &[
+                bufs.params.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&gb_view),
+                bufs.importance.as_entire_binding(),
+                bufs.edges.as_entire_binding(),
+                bufs.state[0].as_entire_binding(),
+            ],
+        );
+        let ping_pong = [0, 1].map(|k| {
+            let r = [
+                bufs.params.as_entire_binding(),
+                bufs.state[k].as_entire_binding(),
+                bufs.state[1 - k].as_entire_binding(),
+            ];
+            bind(gpu, &self.diffusion_layout, &r)
+        });
+        let step = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lightwarp.analysis.diffusion.step"),
+            layout: &self.step_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &bufs.step,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(16),
+                }),
+            }],
+        });
+        let last = (bufs.steps % 2) as usize;
+        let hessian = bind(
+            gpu,
+            &self.hessian_layout,
+            &[
+                bufs.params.as_entire_binding(),
+                bufs.state[last].as_entire_binding(),
+                bufs.curv.as_entire_binding(),
+            ],
+        );
+        BindGroups { edges, ping_pong, step, hessian }
+    }
+}
+
+/// The buffers of one run: uniforms, importance, the per-step indices, and the stages'
+/// outputs (the diffusion ping-pongs between two states).
+struct Buffers {
+    params: wgpu::Buffer,
+    importance: wgpu::Buffer,
+    step: wgpu::Buffer,
+    steps: u32,
+    edges: wgpu::Buffer,
+    state: [wgpu::Buffer; 2],
+    curv: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn new(gpu: &Gpu, u: &super::Uniforms, importance: Option<&[f32]>, w: u32, h: u32) -> Buffers {
+        let device = &gpu.device;
+        let init = |label: &str, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let n = (w * h) as u64;
+        let buffer = |label: &str| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: n * TEXEL_BYTES,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let steps = u.iterations;
+        // One step index every STEP_STRIDE bytes, picked by a dynamic offset.
+        let step_data: Vec<u8> = (0..steps.max(1))
+            .flat_map(|s| {
+                let mut block = vec![0u8; STEP_STRIDE as usize];
+                block[..4].copy_from_slice(&s.to_le_bytes());
+                block
+            })
+            .collect();
+        Buffers {
+            params: init("lightwarp.analysis.params", bytemuck::bytes_of(u), wgpu::BufferUsages::UNIFORM),
+            importance: init(
+                "lightwarp.analysis.importance",
+                bytemuck::cast_slice(importance.unwrap_or(&[0.0])),
+                wgpu::BufferUsages::STORAGE,
+            ),
+            step: init("lightwarp.analysis.diffusion.step", &step_data, wgpu::BufferUsages::UNIFORM),
+            steps,
+            edges: buffer("lightwarp.analysis.edges"),
+            state: [buffer("lightwarp.analysis.state0"), buffer("lightwarp.analysis.state1")],
+            curv: buffer("lightwarp.analysis.curv"),
+        }
+    }
+}
+
+/// The bind groups of one run.
+struct BindGroups {
+    edges: wgpu::BindGroup,
+    ping_pong: [wgpu::BindGroup; 2],
+    step: wgpu::BindGroup,
+    hessian: wgpu::BindGroup,
 }

@@ -18,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec2;
 use std::path::{Path, PathBuf};
 
-pub use gpu::{AnalysisPasses, GpuDescriptor, StageTime, StageTimes};
+pub use gpu::{AnalysisPasses, GpuDescriptor};
 
 /// Where the diffusion keeps fine detail (Section 4.3, Figure 6 right).
 #[derive(Clone, Debug, Default)]

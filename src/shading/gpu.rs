@@ -127,7 +127,7 @@ impl ShadingPass {
         curv: &wgpu::Buffer,
         env: &GpuEnv,
         p: &ShadeParams,
-        timer: Option<(&crate::gpu::timer::Timer, u32)>,
+        timing: Option<&crate::gpu::timer::Timing>,
     ) -> Result<wgpu::Buffer> {
         let (w, h) = (gb.width(), gb.height());
         let m = &p.material;
@@ -174,7 +174,7 @@ impl ShadingPass {
         );
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(h, compute::WORKGROUP));
-        let stamps = timer.map(|(t, k)| t.compute(k));
+        let stamps = timing.and_then(|t| t.compute("lightwarp.shading"));
         compute::dispatch(&mut enc, "lightwarp.shading", (&self.pipeline, &group), groups, stamps);
         gpu.queue.submit([enc.finish()]);
         Ok(out)

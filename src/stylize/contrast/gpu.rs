@@ -47,7 +47,7 @@ impl ContrastPass {
         gpu: &Gpu,
         radiance: &wgpu::Buffer,
         gamma: f32,
-        timer: Option<(&crate::gpu::timer::Timer, u32)>,
+        timing: Option<&crate::gpu::timer::Timing>,
     ) {
         let count = (radiance.size() / 16) as u32;
         let u = Uniforms { count, gamma, pad: [0; 2] };
@@ -56,7 +56,7 @@ impl ContrastPass {
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         // 2D dispatch: a 1920x1080 image needs more than 65535 groups of WORKGROUP_1D in x.
         let n = compute::groups(count, compute::WORKGROUP_1D);
-        let stamps = timer.map(|(t, k)| t.compute(k));
+        let stamps = timing.and_then(|t| t.compute("lightwarp.stylize.contrast"));
         compute::dispatch(
             &mut enc,
             "lightwarp.stylize.contrast",

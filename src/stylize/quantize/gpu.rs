@@ -75,15 +75,8 @@ impl QuantizePass {
             label: Some("lightwarp.stylize.quantize"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let make = |entry: &str| {
-            compute::pipeline_with(
-                gpu,
-                &format!("lightwarp.stylize.quantize.{entry}"),
-                &module,
-                entry,
-                &[&layout],
-            )
-        };
+        let make =
+            |stage: &Stage| compute::pipeline_with(gpu, stage.label(), &module, stage.entry(), &[&layout]);
         let table: Vec<f32> = (0..=255u8).map(crate::color::from_srgb8).collect();
         let lut = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lightwarp.stylize.quantize.srgb_lut"),
@@ -91,27 +84,22 @@ impl QuantizePass {
             usage: wgpu::BufferUsages::STORAGE,
         });
         QuantizePass {
-            pipelines: Stage::ALL.iter().map(|s| make(s.entry())).collect(),
+            pipelines: Stage::ALL.iter().map(make).collect(),
             layout,
             lut,
             buffers: std::sync::Mutex::new(None),
         }
     }
 
-    /// Stylizes an sRGB8 picture on the GPU (alpha passes through).
-    pub fn run(&self, gpu: &Gpu, picture: &image::RgbaImage, p: &QuantizeParams) -> Result<image::RgbaImage> {
-        self.run_timed(gpu, picture, p, None).map(|(img, _)| img)
-    }
-
-    /// [`Self::run`], writing timestamps of each pass into `timer` (which needs room for
-    /// 2 + 2 × 16 + 1 passes); returns the passes' names in order.
-    pub fn run_timed(
+    /// Stylizes an sRGB8 picture on the GPU (alpha passes through); `timing` records each
+    /// pass (up to 2 + 2 × 16 + 1 of them).
+    pub fn run(
         &self,
         gpu: &Gpu,
         picture: &image::RgbaImage,
         p: &QuantizeParams,
-        timer: Option<&crate::gpu::timer::Timer>,
-    ) -> Result<(image::RgbaImage, Vec<&'static str>)> {
+        timing: Option<&crate::gpu::timer::Timing>,
+    ) -> Result<image::RgbaImage> {
         p.check()?;
         let (w, h) = picture.dimensions();
         let mut cache = self.buffers.lock().unwrap_or_else(|e| e.into_inner());
@@ -123,12 +111,9 @@ impl QuantizePass {
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(h, compute::WORKGROUP));
         let base = p.uniforms(w, h);
-        let stages = std::cell::RefCell::new(Vec::new());
         // Lab is in plane 0 between passes (each bilateral iteration goes 0 → 1 → 0); a pass
         // reads plane `read` and writes the other.
         let pass = |enc: &mut wgpu::CommandEncoder, stage: Stage, read: usize, axis: u32, radius: i32| {
-            let k = stages.borrow().len() as u32;
-            stages.borrow_mut().push(stage.entry());
             let ubuf =
                 compute::uniform_buffer(gpu, "lightwarp.stylize.quantize.params", &base.at(axis, radius));
             let write = 1 - read;
@@ -148,7 +133,7 @@ impl QuantizePass {
                 ],
             );
             let pipeline = &self.pipelines[stage as usize];
-            let stamps = timer.map(|t| t.compute(k));
+            let stamps = timing.and_then(|t| t.compute(stage.label()));
             compute::dispatch(enc, "lightwarp.stylize.quantize", (pipeline, &group), groups, stamps);
         };
         pass(&mut enc, Stage::ToLab, 1, 0, 0);
@@ -175,7 +160,7 @@ impl QuantizePass {
         let bytes = readback::read_buffer(gpu, &bufs.output)?;
         let img = image::RgbaImage::from_raw(w, h, bytes)
             .ok_or_else(|| Error::Gpu("quantize: short readback".into()))?;
-        Ok((img, stages.into_inner()))
+        Ok(img)
     }
 }
 
@@ -191,12 +176,18 @@ enum Stage {
 impl Stage {
     const ALL: [Stage; 4] = [Stage::ToLab, Stage::Bilateral, Stage::Blur, Stage::Combine];
 
+    /// The entry point in quantize.wgsl: the label's last part.
     fn entry(self) -> &'static str {
+        self.label().rsplit('.').next().expect("labels have parts")
+    }
+
+    /// The pass's GPU label.
+    fn label(self) -> &'static str {
         match self {
-            Stage::ToLab => "to_lab",
-            Stage::Bilateral => "bilateral",
-            Stage::Blur => "blur",
-            Stage::Combine => "combine",
+            Stage::ToLab => "lightwarp.stylize.quantize.to_lab",
+            Stage::Bilateral => "lightwarp.stylize.quantize.bilateral",
+            Stage::Blur => "lightwarp.stylize.quantize.blur",
+            Stage::Combine => "lightwarp.stylize.quantize.combine",
         }
     }
 }
