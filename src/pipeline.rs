@@ -294,9 +294,7 @@ impl ViewSpec {
         self.lines.style.check()?;
         self.analysis.check()?;
         let k = self.supersample;
-        if !(1..=4).contains(&k) {
-            return Err(Error::Invalid(format!("--supersample {k} is out of range (1 to 4)")));
-        }
+        crate::settings::check_range("image.supersample", k)?;
         let (w, h) = self.size;
         engine.check_size(w, h)?;
         engine.check_size(w * k, h * k)
@@ -561,22 +559,16 @@ pub fn load_env(source: &EnvSource, exposure: f32) -> Result<(Environment, Vec<S
             (env, w)
         }
     };
-    if !exposure.is_finite() || exposure.abs() > 30.0 {
-        return Err(Error::Invalid(format!("--exposure {exposure} is out of range (-30 to 30 stops)")));
-    }
+    crate::settings::check_range("shading.exposure", exposure)?;
     env.expose(exposure);
     Ok((env, warnings))
 }
 
 impl RenderJob {
     fn check(&self) -> Result<()> {
-        if !(self.alpha.is_finite() && (0.0..=100.0).contains(&self.alpha)) {
-            return Err(Error::Invalid(format!("--alpha {} is out of range (0 to 100)", self.alpha)));
-        }
+        crate::settings::check_range("warping.alpha", self.alpha)?;
         contrast::check_gamma(self.gamma)?;
-        if !(1..=4096).contains(&self.lights) {
-            return Err(Error::Invalid(format!("--lights {} is out of range (1 to 4096)", self.lights)));
-        }
+        crate::settings::check_range("shading.lights", self.lights as f64)?;
         Ok(())
     }
 }

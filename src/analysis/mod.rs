@@ -57,7 +57,7 @@ pub struct AnalysisParams {
 impl Default for AnalysisParams {
     fn default() -> Self {
         AnalysisParams {
-            scale: 0.005,
+            scale: crate::settings::AnalysisSettings::default().scale,
             iterations: None,
             // Dead zones: a linear ramp would lower the conductance on steep but smooth
             // surface and bias the curvature near outlines (ARCHITECTURE.md, Facts: testing).
@@ -104,16 +104,9 @@ impl Uniforms {
 impl AnalysisParams {
     /// Checks ranges; the message names the option.
     pub fn check(&self) -> Result<()> {
-        if !(self.scale >= 0.0 && self.scale <= 0.1) {
-            return Err(Error::Invalid(format!(
-                "--scale {} is out of range (0 to 0.1 of the image height)",
-                self.scale
-            )));
-        }
+        crate::settings::check_range("analysis.scale", self.scale)?;
         if let Some(n) = self.iterations {
-            if n > 10_000 {
-                return Err(Error::Invalid(format!("--iterations {n} is out of range (0 to 10000)")));
-            }
+            crate::settings::check_range("analysis.iterations", n)?;
         }
         if let Importance::Focus { center, radius } = &self.importance {
             if !(center.is_finite() && *radius > 0.0 && radius.is_finite()) {

@@ -64,7 +64,7 @@ pub struct LineParams {
 impl Default for LineParams {
     fn default() -> Self {
         LineParams {
-            crease_angle: 40.0,
+            crease_angle: crate::settings::LinesSettings::default().crease_angle,
             depth_jump: 2.0,
             smoothing: 4,
             tolerance: 0.25,

@@ -2,7 +2,7 @@
 //! picture with premultiplied alpha (a transparent background stays transparent).
 
 use super::{LineKind, Polyline};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use image::RgbaImage;
 use tiny_skia::{LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
@@ -24,26 +24,18 @@ pub struct LineStyle {
 
 impl Default for LineStyle {
     fn default() -> Self {
-        LineStyle { width: 1.6, crease_width: 0.7, color: [0, 0, 0], opacity: 1.0, taper: 0.0 }
+        // The declared defaults (crate::settings), so each is stated once.
+        let l = crate::settings::LinesSettings::default();
+        LineStyle { width: l.width, crease_width: 0.7, color: l.color.0, opacity: l.opacity, taper: l.taper }
     }
 }
 
 impl LineStyle {
     /// Checks ranges.
     pub fn check(&self) -> Result<()> {
-        if !(self.width > 0.0 && self.width <= 100.0) {
-            return Err(Error::Invalid(format!(
-                "--line-width {} is out of range (0 to 100 pixels)",
-                self.width
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.taper) {
-            return Err(Error::Invalid(format!("--line-taper {} is out of range (0 to 1)", self.taper)));
-        }
-        if !(0.0..=1.0).contains(&self.opacity) {
-            return Err(Error::Invalid(format!("--line-opacity {} is out of range (0 to 1)", self.opacity)));
-        }
-        Ok(())
+        crate::settings::check_range("lines.width", self.width)?;
+        crate::settings::check_range("lines.taper", self.taper)?;
+        crate::settings::check_range("lines.opacity", self.opacity)
     }
 
     /// Stroke width of a line of `kind`.

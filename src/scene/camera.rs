@@ -180,9 +180,7 @@ impl CameraSpec {
 
     fn check(&self) -> Result<()> {
         let ok = |v: f32| v.is_finite();
-        if !(self.fov_y > 0.5 && self.fov_y < 170.0) {
-            return Err(Error::Invalid(format!("--fov {} is out of range (0.5 to 170 degrees)", self.fov_y)));
-        }
+        crate::settings::check_range("camera.fov", self.fov_y)?;
         if !(self.distance > 0.0 && ok(self.distance)) {
             return Err(Error::Invalid(format!("--distance {} must be a positive factor", self.distance)));
         }

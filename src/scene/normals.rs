@@ -19,7 +19,7 @@ pub enum NormalMode {
 
 impl Default for NormalMode {
     fn default() -> Self {
-        NormalMode::Auto { crease_angle: 60.0 }
+        NormalMode::Auto { crease_angle: crate::settings::SceneSettings::default().crease_angle }
     }
 }
 

@@ -464,3 +464,16 @@ pub fn key_table() -> String {
     }
     out
 }
+
+/// Checks `value` against the range declared for option `name`, for jobs a program builds
+/// without [`Settings`]; the message names the option's flag. So every range is declared
+/// once, in the table above.
+pub fn check_range(name: &str, value: impl Into<f64> + Copy + std::fmt::Display) -> Result<()> {
+    let o = option(name).unwrap_or_else(|| panic!("'{name}' is not a declared option"));
+    match o.range {
+        Some((lo, hi)) if !(value.into() >= lo && value.into() <= hi) => {
+            Err(Error::Invalid(format!("--{} {value} is out of range ({lo} to {hi})", o.flag)))
+        }
+        _ => Ok(()),
+    }
+}

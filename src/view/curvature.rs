@@ -39,7 +39,8 @@ pub struct CurvatureStyle {
 
 impl Default for CurvatureStyle {
     fn default() -> Self {
-        CurvatureStyle { range: 8.0, background: Background::Transparent, lines: true }
+        let c = crate::settings::CurvatureSettings::default();
+        CurvatureStyle { range: c.range, background: Background::Transparent, lines: !c.no_lines }
     }
 }
 

@@ -8,12 +8,9 @@ pub mod gpu;
 pub use cpu::cpu;
 pub use gpu::ContrastPass;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Checks γ's range.
 pub fn check_gamma(gamma: f32) -> Result<()> {
-    if !(-1.0..=1.0).contains(&gamma) {
-        return Err(Error::Invalid(format!("--gamma {gamma} is out of range (-1 to 1)")));
-    }
-    Ok(())
+    crate::settings::check_range("stylize.gamma", gamma)
 }

@@ -55,11 +55,17 @@ pub struct QuantizeParams {
 
 impl Default for QuantizeParams {
     fn default() -> Self {
+        let s = crate::settings::StylizeSettings::default();
         QuantizeParams {
-            levels: 8,
-            sharpness: (3.0, 14.0),
+            levels: s.levels,
+            sharpness: (s.sharpness.0, s.sharpness.1),
             grad_scale: 2.0,
-            bilateral: Some(Bilateral { iterations: 3, edge_iterations: 1, sigma_d: 3.0, sigma_r: 4.25 }),
+            bilateral: Some(Bilateral {
+                iterations: s.bilateral,
+                edge_iterations: 1,
+                sigma_d: 3.0,
+                sigma_r: 4.25,
+            }),
             dog: Some(Dog { sigma_e: 1.0, tau: 0.98, phi_e: 1.0 }),
         }
     }
@@ -69,9 +75,7 @@ impl QuantizeParams {
     /// Checks ranges.
     pub fn check(&self) -> Result<()> {
         let bad = |what: &str| Err(Error::Invalid(format!("quantize: {what}")));
-        if !(2..=64).contains(&self.levels) {
-            return bad(&format!("{} levels is out of range (2 to 64)", self.levels));
-        }
+        crate::settings::check_range("stylize.levels", self.levels)?;
         if !(self.sharpness.0 > 0.0 && self.sharpness.1 >= self.sharpness.0 && self.sharpness.1 <= 1000.0) {
             return bad("sharpness must satisfy 0 < flat <= edge <= 1000");
         }
