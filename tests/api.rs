@@ -3,22 +3,19 @@
 
 mod common;
 
+use common::hard;
+
 use glam::Vec3;
 use lightwarp::scene::normal_image::NormalImage;
 use lightwarp::scene::Mesh;
 use lightwarp::settings::Size;
 use lightwarp::{pipeline, Extras, Input, Settings};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 fn small() -> Settings {
     let mut s = Settings::default();
     s.image.size = Size(96, 72);
     s
-}
-
-fn hard(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/hard").join(name)
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]

@@ -3,25 +3,11 @@
 
 mod common;
 
+use common::{data_arg, error_line, lightwarp};
+
 use image::GenericImageView;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn lightwarp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
-}
-
-fn data(name: &str) -> String {
-    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Our error line (Mesa may print its own noise on stderr).
-fn error_line(out: &Output) -> String {
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("lightwarp:")).collect();
-    assert_eq!(lines.len(), 1, "expected one error line, got: {err}");
-    lines[0].to_string()
-}
+use std::process::Command;
 
 /// The channels of a lightwarp EXR by name, and its size.
 fn read_exr(path: &Path) -> (std::collections::HashMap<String, Vec<f32>>, (usize, usize)) {
@@ -68,7 +54,7 @@ fn curvature_writes_raw_channels() {
     for backend in common::backends("curvature_writes_raw_channels") {
         let out = lightwarp(&[
             "curvature",
-            &data("bunny.obj"),
+            &data_arg("bunny.obj"),
             "-o",
             png.to_str().unwrap(),
             "--raw",
@@ -102,7 +88,7 @@ fn gpu_and_cpu_analysis_agree_and_supersampling_keeps_the_size() {
         let (png, exr) = (dir.path().join(format!("{device}.png")), dir.path().join(format!("{device}.exr")));
         let out = lightwarp(&[
             "curvature",
-            &data("fandisk.obj"),
+            &data_arg("fandisk.obj"),
             "-o",
             png.to_str().unwrap(),
             "--raw",
@@ -214,7 +200,7 @@ fn bad_meshes_are_refused_cleanly() {
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn bad_sizes_and_options_are_refused_cleanly() {
-    let bunny = data("bunny.obj");
+    let bunny = data_arg("bunny.obj");
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
     for (args, problem) in [
@@ -256,10 +242,10 @@ fn render_warps_real_environments_and_compares() {
         [("studio_dwab.exr", "glossy"), ("courtyard_small.hdr", "mirror"), ("sky", "glass")]
     {
         let png = dir.path().join(format!("{material}.png"));
-        let env_arg = if env == "sky" { env.to_string() } else { data(env) };
+        let env_arg = if env == "sky" { env.to_string() } else { data_arg(env) };
         let out = lightwarp(&[
             "render",
-            &data("bunny.obj"),
+            &data_arg("bunny.obj"),
             "-o",
             png.to_str().unwrap(),
             "--env",
@@ -351,7 +337,7 @@ fn clamped_environment_texels_give_one_warning() {
 fn lines_and_cartoon_outputs_end_to_end() {
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
-    let fandisk = data("fandisk.obj");
+    let fandisk = data_arg("fandisk.obj");
     let run = |args: &[&str]| {
         let out = lightwarp(args);
         assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
@@ -459,11 +445,11 @@ fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
     let bad = dir.path().join("broken.obj");
     std::fs::write(&bad, "v 0 0 0\n").unwrap();
     let manifest = dir.path().join("models.txt");
-    std::fs::write(&manifest, format!("# models\n{}\n{}\n", data("fandisk.obj"), bad.display())).unwrap();
+    std::fs::write(&manifest, format!("# models\n{}\n{}\n", data_arg("fandisk.obj"), bad.display())).unwrap();
     let out_dir = dir.path().join("out");
     let out = lightwarp(&[
         "batch",
-        &data("bunny.obj"),
+        &data_arg("bunny.obj"),
         "--manifest",
         manifest.to_str().unwrap(),
         "--style",
@@ -503,7 +489,7 @@ fn batch_goes_on_past_a_bad_file_and_shards_cover_the_list() {
     assert!(lightwarp::batch::parse_shard("4/3").is_err() && lightwarp::batch::parse_shard("0/2").is_err());
     let out = lightwarp(&[
         "batch",
-        &data("bunny.obj"),
+        &data_arg("bunny.obj"),
         "--shard",
         "1/2",
         "-o",
@@ -526,7 +512,7 @@ fn turntable_writes_numbered_frames_and_an_animation() {
     let out = dir.path().join("spin.png");
     let o = lightwarp(&[
         "turntable",
-        &data("fandisk.obj"),
+        &data_arg("fandisk.obj"),
         "--frames",
         "4",
         "-o",
@@ -611,7 +597,7 @@ fn a_run_without_xdg_runtime_dir_prints_only_our_own_lines() {
 fn batch_usage_errors_stop_it_before_any_job_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
-    let model = data("bunny.obj");
+    let model = data_arg("bunny.obj");
     for (args, says) in [
         (vec!["--ext", "jpg"], "--ext 'jpg'"),
         (vec!["--set", "warping.alpah=1"], "unknown key 'warping.alpah'"),
@@ -658,7 +644,7 @@ fn styles_of_every_verb_mix_in_one_batch_and_any_folder_name_works() {
     let out_dir = dir.path().join("render");
     let out = lightwarp(&[
         "batch",
-        &data("bunny.obj"),
+        &data_arg("bunny.obj"),
         "--style",
         "curvature",
         "--style",

@@ -5,14 +5,12 @@
 
 mod common;
 
+use common::data;
+
 use common::*;
 use glam::{Mat3, Vec3};
 use lightwarp::scene::{subdivide, CameraSpec, Mesh};
 use std::path::{Path, PathBuf};
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
-}
 
 const SAME_BUNNY: [&str; 5] = [
     "formats/bunny_binary.ply",

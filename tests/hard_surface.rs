@@ -4,14 +4,12 @@
 
 mod common;
 
+use common::hard;
+
 use glam::Vec3;
 use lightwarp::scene::subdivide::subdivide;
 use lightwarp::scene::Mesh;
 use std::path::{Path, PathBuf};
-
-fn hard(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/hard").join(name)
-}
 
 fn load(name: &str) -> Mesh {
     Mesh::load(&hard(name)).unwrap_or_else(|e| panic!("{name}: {e}"))

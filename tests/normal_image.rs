@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::lightwarp;
+
 use common::*;
 use glam::{Vec2, Vec3};
 use lightwarp::analysis::{cpu, AnalysisParams};
@@ -330,10 +332,6 @@ fn bad_inputs_are_clear_errors() {
         let e = NormalImage::load(&s).expect_err(file).to_string();
         assert!(e.contains(file) && e.contains(words), "{e}");
     }
-}
-
-fn lightwarp(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
 }
 
 /// A 16-bit sphere normal map `w` x `h` on a transparent background, and a red albedo.

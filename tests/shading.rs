@@ -3,6 +3,8 @@
 
 mod common;
 
+use common::data;
+
 use common::*;
 use glam::{Mat3, Vec3};
 use lightwarp::analysis::{cpu, GpuDescriptor};
@@ -14,11 +16,6 @@ use lightwarp::shading::Material;
 use lightwarp::shading::{self as shade, GpuEnv, ShadeParams};
 use lightwarp::stylize::contrast;
 use lightwarp::{AnalysisParams, Descriptor, Engine, GBuffer};
-use std::path::Path;
-
-fn data(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
-}
 
 #[test]
 fn hdr_and_dwab_exr_load() {

@@ -3,24 +3,10 @@
 
 mod common;
 
+use common::{data_arg, error_line, lightwarp};
+
 use lightwarp::style;
-use std::process::{Command, Output};
-
-fn lightwarp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
-}
-
-fn data(name: &str) -> String {
-    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn error_line(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr)
-        .lines()
-        .filter(|l| l.starts_with("lightwarp:"))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
+use std::process::Command;
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
@@ -32,7 +18,7 @@ fn every_preset_renders_every_mesh_and_they_differ() {
             let png = dir.path().join(format!("{name}.png"));
             let out = lightwarp(&[
                 "render",
-                &data(mesh),
+                &data_arg(mesh),
                 "--style",
                 name,
                 "-o",

@@ -3,7 +3,37 @@
 
 use glam::{Vec2, Vec3};
 use lightwarp::{BackendChoice, Descriptor, Engine, GBuffer};
+use std::path::PathBuf;
+use std::process::{Command, Output};
 use std::sync::OnceLock;
+
+/// A file of the repository's test data, `tests/data/NAME`.
+pub fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+/// [`data`] as text, for command lines.
+pub fn data_arg(name: &str) -> String {
+    data(name).to_string_lossy().into_owned()
+}
+
+/// A hard-surface fixture, `tests/data/hard/NAME`.
+pub fn hard(name: &str) -> PathBuf {
+    data("hard").join(name)
+}
+
+/// Runs the `lightwarp` binary with `args`.
+pub fn lightwarp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
+}
+
+/// The one error line lightwarp printed (drivers may print their own noise on stderr).
+pub fn error_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("lightwarp:")).collect();
+    assert_eq!(lines.len(), 1, "expected one error line, got: {err}");
+    lines[0].to_string()
+}
 
 /// Engines for every backend the tests must cover. With LIGHTWARP_REQUIRE_GPU set (CI), a
 /// missing backend is a failure; otherwise it is skipped with a message. Tests that need an
