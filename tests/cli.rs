@@ -203,7 +203,7 @@ fn bad_sizes_and_options_are_refused_cleanly() {
     let bunny = data_arg("bunny.obj");
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
-    for (args, problem) in [
+    let cases = [
         (vec!["--size", "0x600"], "at least 1 pixel"),
         (vec!["--size", "20000x100"], "largest image side"),
         (vec!["--size", "big"], "expected WIDTHxHEIGHT"),
@@ -211,15 +211,8 @@ fn bad_sizes_and_options_are_refused_cleanly() {
         (vec!["--background", "mauve"], "--background"),
         (vec!["--focus", "0.5"], "--focus"),
         (vec!["--backend", "glide"], "unknown backend"),
-    ] {
-        let mut all = vec!["curvature", bunny.as_str(), "-o", png.to_str().unwrap()];
-        all.extend(args.iter().copied());
-        let out = lightwarp(&all);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let line = error_line(&out);
-        assert!(line.contains(problem), "{args:?}: '{line}'");
-        assert!(!png.exists(), "{args:?} left an output");
-    }
+    ];
+    common::refuses(&["curvature", bunny.as_str(), "-o", png.to_str().unwrap()], &cases, &png);
 }
 
 #[test]
@@ -275,7 +268,7 @@ fn render_refuses_bad_environments_and_parameters() {
     std::fs::write(&garbage, b"not an hdr").unwrap();
     let png = dir.path().join("r.png");
     let garbage_arg = garbage.to_str().unwrap().to_string();
-    for (args, problem) in [
+    let cases = [
         (vec!["--env", garbage_arg.as_str()], "garbage.hdr"),
         (vec!["--env", "nowhere.exr"], "nowhere.exr"),
         (vec!["--env", "photo.jpg"], "unsupported environment format"),
@@ -284,15 +277,9 @@ fn render_refuses_bad_environments_and_parameters() {
         (vec!["--material", "velvet"], "--material"),
         (vec!["--lights", "0"], "--lights"),
         (vec!["--color", "pink"], "--color"),
-    ] {
-        let mut all = vec!["render", "-o", png.to_str().unwrap(), "--size", "32x24"];
-        all.extend(args.iter().copied());
-        let out = lightwarp(&all);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-        let line = error_line(&out);
-        assert!(line.contains(problem), "{args:?}: '{line}'");
-        assert!(files_in(dir.path()).len() == 1, "{args:?} left an output");
-    }
+    ];
+    common::refuses(&["render", "-o", png.to_str().unwrap(), "--size", "32x24"], &cases, &png);
+    assert_eq!(files_in(dir.path()).len(), 1, "nothing but the garbage input is left");
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
@@ -379,19 +366,15 @@ fn bad_line_and_quantize_options_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out_png = dir.path().join("o.png");
     let o = out_png.to_str().unwrap();
-    for (args, problem) in [
+    let cases = [
         (vec!["render", "-o", o, "--lines", "--line-width", "0"], "--line-width"),
         (vec!["render", "-o", o, "--line-color", "blurple"], "--line-color"),
         (vec!["render", "-o", o, "--quantize", "--levels", "1"], "levels"),
         (vec!["render", "-o", o, "--svg", "x.pdf"], ".svg"),
         (vec!["lines", "-o", "drawing.pdf"], ".png or .svg"),
         (vec!["quantize", "missing.png", "-o", o], "missing.png"),
-    ] {
-        let out = lightwarp(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(error_line(&out).contains(problem), "{args:?}: {}", error_line(&out));
-        assert!(!out_png.exists());
-    }
+    ];
+    common::refuses(&[], &cases, &out_png);
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
@@ -598,42 +581,29 @@ fn batch_usage_errors_stop_it_before_any_job_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
     let model = data_arg("bunny.obj");
-    for (args, says) in [
+    let cases = [
         (vec!["--ext", "jpg"], "--ext 'jpg'"),
         (vec!["--set", "warping.alpah=1"], "unknown key 'warping.alpah'"),
         (vec!["--set", "image.supersample=9"], "image.supersample = 9 is out of range (1 to 4)"),
         (vec!["--alpha", "-1"], "--alpha -1 is out of range"),
         (vec!["--style", "nosuchstyle"], "unknown style 'nosuchstyle'"),
-    ] {
-        let mut all = vec!["batch", model.as_str(), "-o", out_dir.to_str().unwrap()];
-        all.extend(args.iter().copied());
-        let out = lightwarp(&all);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-        let line = error_line(&out);
-        assert!(line.contains(says), "{args:?}: '{line}'");
-        assert!(!out_dir.exists(), "{args:?}: a usage error starts no job");
-    }
+    ];
+    // A usage error starts no job: the output folder is never made.
+    common::refuses(&["batch", model.as_str(), "-o", out_dir.to_str().unwrap()], &cases, &out_dir);
 }
 
 #[test]
 fn a_bad_value_names_the_key_or_flag_the_user_wrote() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
-    for (args, says) in [
+    let cases = [
         (vec!["--set", "image.supersample=2.5"], "image.supersample = 2.5: expected a whole number"),
         (vec!["--supersample", "2.5"], "--supersample 2.5: expected a whole number"),
         (vec!["--subdivide", "7"], "--subdivide 7: expected auto or 0 to 4 levels"),
         (vec!["--material", "velvet"], "--material velvet: expected one of diffuse"),
         (vec!["--set", "lines.width"], "--set 'lines.width': expected table.key=value"),
-    ] {
-        let mut all = vec!["render", "-o", png.to_str().unwrap()];
-        all.extend(args.iter().copied());
-        let out = lightwarp(&all);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let line = error_line(&out);
-        assert!(line.contains(says), "{args:?}: '{line}'");
-        assert!(!png.exists());
-    }
+    ];
+    common::refuses(&["render", "-o", png.to_str().unwrap()], &cases, &png);
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]

@@ -422,16 +422,11 @@ fn cli_refuses_bad_image_inputs_and_writes_nothing() {
     let out = dir.path().join("out.png");
     let (n, o) = (normals.to_str().unwrap(), out.to_str().unwrap());
     let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bunny.obj");
-    for (args, says) in [
+    let cases = [
         (vec!["render", "--normals", n, "--mask", small.to_str().unwrap(), "-o", o], "small_mask.png"),
         (vec!["render", mesh.to_str().unwrap(), "--normals", n, "-o", o], "--normals"),
         (vec!["curvature", "--normals", n, "--green", "sideways", "-o", o], "sideways"),
         (vec!["render", "--normals", n, "-o", n], "overwrite"),
-    ] {
-        let run = lightwarp(&args);
-        assert_eq!(run.status.code(), Some(2), "{args:?}");
-        let err = String::from_utf8_lossy(&run.stderr);
-        assert!(err.contains(says), "{args:?}: {err}");
-        assert!(!out.exists(), "{args:?} left an output");
-    }
+    ];
+    common::refuses(&[], &cases, &out);
 }

@@ -18,8 +18,12 @@ fn main() -> ExitCode {
     for (name, verb) in args::SETTINGS_VERBS {
         cmd = cmd.mut_subcommand(name, |c| c.args(args::settings_flags(verb)));
     }
-    let matches = cmd.mut_subcommands(|c| c.args_override_self(true)).get_matches();
-    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let parsed = cmd.mut_subcommands(|c| c.args_override_self(true)).try_get_matches();
+    let parsed = parsed.and_then(|m| Cli::from_arg_matches(&m).map(|cli| (m, cli)));
+    let (matches, cli) = match parsed {
+        Ok(p) => p,
+        Err(e) => return usage_error(e),
+    };
     // Ctrl-C: no partial output (outputs only ever appear by rename), no stray temporary file.
     let _ = ctrlc::set_handler(|| {
         lightwarp::export::remove_pending();
@@ -40,6 +44,24 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// Help and version go out as clap writes them; a usage error is one line, like every
+/// other error, with exit code 2.
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
+    eprintln!("lightwarp: error: {first} (see lightwarp --help)");
+    ExitCode::from(2)
 }
 
 fn engine(cli: &Cli) -> Result<Engine> {

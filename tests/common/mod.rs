@@ -27,6 +27,20 @@ pub fn lightwarp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")
 }
 
+/// Runs `base` followed by each case's arguments and checks the refusal: exit code 2, one
+/// error line that says the case's words, and `output` not written.
+pub fn refuses(base: &[&str], cases: &[(Vec<&str>, &str)], output: &std::path::Path) {
+    for (args, says) in cases {
+        let mut all = base.to_vec();
+        all.extend(args.iter().copied());
+        let out = lightwarp(&all);
+        assert_eq!(out.status.code(), Some(2), "{all:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let line = error_line(&out);
+        assert!(line.contains(says), "{all:?}: '{line}' should say '{says}'");
+        assert!(!output.exists(), "{all:?} left {}", output.display());
+    }
+}
+
 /// The one error line lightwarp printed (drivers may print their own noise on stderr).
 pub fn error_line(out: &Output) -> String {
     let err = String::from_utf8_lossy(&out.stderr);
