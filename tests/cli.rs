@@ -635,3 +635,36 @@ fn styles_of_every_verb_mix_in_one_batch_and_any_folder_name_works() {
         assert_eq!(img.dimensions(), (64, 48), "{name}");
     }
 }
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_render_with_another_verbs_style_takes_that_verbs_options_and_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    // A curvature style: its flags and --raw, and curvature.png by default.
+    let (code, err) =
+        run(&["render", "--style", "curvature", "--range", "4", "--raw", "r.exr", "--size", "48x36"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(dir.path().join("curvature.png").exists() && dir.path().join("r.exr").exists());
+    // A lines style writes lines.svg by default.
+    let (code, err) = run(&["render", "--style", "ink", "--size", "48x36"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(std::fs::read_to_string(dir.path().join("lines.svg")).unwrap().contains("<svg"));
+    // A bool flag never takes the model's path as its value.
+    let model = data_arg("hard/cube_flat.obj");
+    let (code, err) = run(&["render", "--compare", &model, "-o", "c.png", "--size", "48x36"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(image::open(dir.path().join("c.png")).unwrap().dimensions(), (96, 36), "unwarped | warped");
+    // --raw without a curvature view, and --set keys the verb does not use, are said.
+    let (code, err) = run(&["render", "--raw", "x.exr", "--size", "48x36"]);
+    assert!(code == Some(2) && err.contains("--raw needs a curvature view"), "{err}");
+    let (code, err) = run(&["lines", &model, "--set", "warping.alpha=0.3", "-o", "l.svg", "--size", "48x36"]);
+    assert!(code == Some(0) && err.contains("--set warping.alpha do not apply to `lines`"), "{err}");
+}

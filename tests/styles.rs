@@ -166,10 +166,11 @@ fn the_key_table_in_styles_readme_is_the_declared_one() {
         std::fs::write(&path, format!("{}{start}{table}{}", &text[..i], &text[j..])).unwrap();
         return;
     }
-    assert_eq!(
-        &text[i + start.len()..j],
-        table,
-        "styles/README.md's key table differs from the declarations"
+    let written = &text[i + start.len()..j];
+    let first = written.lines().zip(table.lines()).find(|(a, b)| a != b);
+    assert!(
+        written == table,
+        "styles/README.md's key table differs from the declarations (LIGHTWARP_BLESS=1 rewrites it); first: {first:?}"
     );
 }
 

@@ -90,26 +90,35 @@ pub enum Command {
     Bench(BenchArgs),
 }
 
-/// The subcommands that take settings flags, and the verb whose sections they take.
-pub const SETTINGS_VERBS: [(&str, Verb); 6] = [
-    ("render", Verb::Render),
-    ("curvature", Verb::Curvature),
-    ("lines", Verb::Lines),
-    ("quantize", Verb::Quantize),
-    ("batch", Verb::Render),
-    ("turntable", Verb::Render),
+/// The subcommands that take settings flags, and the verbs whose sections they take (a
+/// `render` with a curvature or lines style runs that verb, so it takes their flags too).
+pub const SETTINGS_VERBS: [(&str, &[Verb]); 6] = [
+    ("render", &[Verb::Render, Verb::Curvature]),
+    ("curvature", &[Verb::Curvature]),
+    ("lines", &[Verb::Lines]),
+    ("quantize", &[Verb::Quantize]),
+    ("batch", &[Verb::Render, Verb::Curvature]),
+    ("turntable", &[Verb::Render, Verb::Curvature]),
 ];
 
-/// The flags of every setting `verb` uses, from their declarations: values are read as
-/// text and checked by the settings model, so errors name the flag and the range.
-pub fn settings_flags(verb: Verb) -> Vec<Arg> {
+/// The flags of every setting `verbs` use, from their declarations: values are read as
+/// text and checked by the settings model, so errors name the flag and the range. A bool
+/// flag stands alone or takes `=true|false` (so it never swallows the model's path).
+pub fn settings_flags(verbs: &[Verb]) -> Vec<Arg> {
+    let defaults = Settings::default();
     settings::OPTIONS
         .iter()
-        .filter(|o| verb.uses(o))
+        .filter(|o| verbs.iter().any(|v| v.uses(o)))
         .map(|o| {
-            let arg = Arg::new(o.flag).long(o.flag).help(o.doc).action(ArgAction::Set);
+            let help = match (o.get)(&defaults) {
+                Some(v) => {
+                    format!("{} [default: {}]", o.doc, v.as_str().map_or(v.to_string(), str::to_string))
+                }
+                None => o.doc.to_string(),
+            };
+            let arg = Arg::new(o.flag).long(o.flag).help(help).action(ArgAction::Set);
             if o.is_bool {
-                arg.num_args(0..=1).default_missing_value("true").value_name("BOOL")
+                arg.num_args(0..=1).require_equals(true).default_missing_value("true").value_name("BOOL")
             } else {
                 // Values may start with '-': negative angles, "-1,0,2" eyes.
                 arg.value_name(o.expects).allow_hyphen_values(true)
@@ -119,23 +128,24 @@ pub fn settings_flags(verb: Verb) -> Vec<Arg> {
 }
 
 /// The settings flags typed on the command line, in declaration order.
-pub fn typed_flags(m: &ArgMatches, verb: Verb) -> Vec<(&'static Declared, String)> {
+pub fn typed_flags(m: &ArgMatches) -> Vec<(&'static Declared, String)> {
     settings::OPTIONS
         .iter()
-        .filter(|o| verb.uses(o))
         .filter_map(|o| m.try_get_one::<String>(o.flag).ok().flatten().map(|v| (o, v.clone())))
         .collect()
 }
 
-/// Settings from the defaults, a preset, `--set` overrides and typed flags, in that order
-/// (the last one wins). Keys of the preset that `verb` does not use are named once.
+/// Settings from the defaults (`base`), a preset, `--set` overrides and typed flags, in that
+/// order (the last one wins). Keys of the preset or `--set` that `verb` does not use are
+/// named once.
 pub fn settings_for(
     verb: Verb,
+    base: Settings,
     preset: Option<&lightwarp::style::Preset>,
     sets: &[String],
     flags: &[(&'static Declared, String)],
 ) -> Result<Settings> {
-    let mut s = Settings::default();
+    let mut s = base;
     if let Some(p) = preset {
         let skipped = p.apply(&mut s, verb)?;
         if !skipped.is_empty() {
@@ -149,6 +159,14 @@ pub fn settings_for(
         }
     }
     s.apply_sets(sets)?;
+    let unused: Vec<&str> = sets
+        .iter()
+        .filter_map(|set| set.split_once('=').map(|(k, _)| k.trim()))
+        .filter(|k| settings::option(k).is_some_and(|o| !verb.uses(o)))
+        .collect();
+    if !unused.is_empty() {
+        log::warn!("--set {} do not apply to `{}` (ignored)", unused.join(", "), verb.name());
+    }
     for (o, text) in flags {
         s.set_flag(o, text)?;
     }
@@ -223,9 +241,13 @@ pub struct CurvatureArgs {
 pub struct RenderArgs {
     #[command(flatten)]
     pub view: ViewArgs,
-    /// Output PNG.
-    #[arg(short, long, default_value = "render.png")]
-    pub output: PathBuf,
+    /// Output PNG, SVG or EXR [default: render.png; with a curvature style curvature.png,
+    /// with a lines style lines.svg].
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// With a curvature style: also write every buffer as float32 OpenEXR channels.
+    #[arg(long)]
+    pub raw: Option<PathBuf>,
 }
 
 /// `lightwarp lines`.

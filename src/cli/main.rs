@@ -83,22 +83,25 @@ struct Outputs {
     raw: Option<PathBuf>,
 }
 
+/// The picture a verb writes when `-o` is not given.
+fn default_output(verb: Verb) -> PathBuf {
+    PathBuf::from(match verb {
+        Verb::Curvature => "curvature.png",
+        Verb::Lines => "lines.svg",
+        _ => "render.png",
+    })
+}
+
 fn run(cli: &Cli, m: &ArgMatches) -> Result<()> {
     match &cli.command {
-        Command::Curvature(a) => {
-            let out = Outputs { output: a.output.clone(), raw: a.raw.clone() };
-            view_verb(cli, Verb::Curvature, &a.view, m, &out)
-        }
-        Command::Render(a) => {
-            view_verb(cli, Verb::Render, &a.view, m, &Outputs { output: a.output.clone(), raw: None })
-        }
-        Command::Lines(a) => {
-            view_verb(cli, Verb::Lines, &a.view, m, &Outputs { output: a.output.clone(), raw: None })
-        }
+        Command::Curvature(a) => view_verb(cli, Verb::Curvature, &a.view, m, Some(&a.output), a.raw.as_ref()),
+        Command::Render(a) => view_verb(cli, Verb::Render, &a.view, m, a.output.as_ref(), a.raw.as_ref()),
+        Command::Lines(a) => view_verb(cli, Verb::Lines, &a.view, m, Some(&a.output), None),
         Command::Batch(b) => batch(cli, b, m),
         Command::Turntable(t) => turntable(cli, t, m),
         Command::Quantize(a) => {
-            let s = args::settings_for(Verb::Quantize, None, &[], &args::typed_flags(m, Verb::Quantize))?;
+            let flags = flags_for(m, Verb::Quantize);
+            let s = args::settings_for(Verb::Quantize, Settings::default(), None, &[], &flags)?;
             let q = s.quantize(true)?.expect("forced");
             let engine = engine(cli)?;
             pipeline::quantize_file(&engine, &a.input, &a.output, &q)
@@ -137,13 +140,8 @@ fn effective_verb(typed: Verb, preset: Option<&style::Preset>) -> Verb {
 }
 
 /// The typed settings flags that `verb` uses; the others are named once and ignored.
-fn flags_for(
-    m: &ArgMatches,
-    typed: Verb,
-    verb: Verb,
-) -> Vec<(&'static lightwarp::settings::Declared, String)> {
-    let (used, unused): (Vec<_>, Vec<_>) =
-        args::typed_flags(m, typed).into_iter().partition(|(o, _)| verb.uses(o));
+fn flags_for(m: &ArgMatches, verb: Verb) -> Vec<(&'static lightwarp::settings::Declared, String)> {
+    let (used, unused): (Vec<_>, Vec<_>) = args::typed_flags(m).into_iter().partition(|(o, _)| verb.uses(o));
     if !unused.is_empty() {
         let names: Vec<String> = unused.iter().map(|(o, _)| format!("--{}", o.flag)).collect();
         log::warn!("{} do not apply to `{}` (ignored)", names.join(", "), verb.name());
@@ -154,10 +152,25 @@ fn flags_for(
 /// curvature, render and lines: settings from style, `--set` and flags, then one job. The
 /// outputs are checked and the input read before the device opens, so a bad file or option
 /// is named even where no adapter exists.
-fn view_verb(cli: &Cli, typed: Verb, view: &ViewArgs, m: &ArgMatches, out: &Outputs) -> Result<()> {
+fn view_verb(
+    cli: &Cli,
+    typed: Verb,
+    view: &ViewArgs,
+    m: &ArgMatches,
+    output: Option<&PathBuf>,
+    raw: Option<&PathBuf>,
+) -> Result<()> {
     let preset = view.style.as_deref().map(style::load).transpose()?;
     let verb = effective_verb(typed, preset.as_ref());
-    let settings = args::settings_for(verb, preset.as_ref(), &view.set, &flags_for(m, typed, verb))?;
+    if raw.is_some() && verb != Verb::Curvature {
+        return Err(lightwarp::Error::Invalid(format!(
+            "--raw needs a curvature view, not `{}`",
+            verb.name()
+        )));
+    }
+    let out = &Outputs { output: output.cloned().unwrap_or_else(|| default_output(verb)), raw: raw.cloned() };
+    let settings =
+        args::settings_for(verb, Settings::default(), preset.as_ref(), &view.set, &flags_for(m, verb))?;
     let spec = settings.view(&view.input(), view.importance.clone(), view.svg.clone())?;
     let env = match (&settings.shading.env, verb) {
         (EnvSource::File(p), Verb::Render) => Some(p.as_path()),
@@ -213,15 +226,12 @@ fn run_view(
     Ok(())
 }
 
-/// Settings of one style for batch and turntable: the preset, `--set`, the typed flags, and
-/// `size` where no `--size` was typed (these verbs have their own default size).
+/// Settings of one style for batch and turntable, whose own default picture size comes
+/// first: then the preset, `--set` and the typed flags.
 fn job_settings(m: &ArgMatches, preset: &style::Preset, sets: &[String], size: Size) -> Result<Settings> {
-    let flags = flags_for(m, Verb::Render, preset.verb);
-    let mut s = args::settings_for(preset.verb, Some(preset), sets, &flags)?;
-    if !flags.iter().any(|(o, _)| o.flag == "size") {
-        s.image.size = size;
-    }
-    Ok(s)
+    let mut base = Settings::default();
+    base.image.size = size;
+    args::settings_for(preset.verb, base, Some(preset), sets, &flags_for(m, preset.verb))
 }
 
 /// `lightwarp batch`: every job's settings are made (and checked) before any work, then the
@@ -333,7 +343,7 @@ fn bench_style(engine: &Engine, name: &str, sizes: &[(u32, u32)], runs: usize) -
     );
     let job = ViewJob { verb: preset.verb, input: Input::BuiltIn, importance: None, svg: None };
     for &(w, h) in sizes {
-        let mut settings = args::settings_for(preset.verb, Some(&preset), &[], &[])?;
+        let mut settings = args::settings_for(preset.verb, Settings::default(), Some(&preset), &[], &[])?;
         settings.image.size = Size(w, h);
         let out = Outputs { output: dir.join("frame.png"), raw: None };
         let mut times = Vec::new();

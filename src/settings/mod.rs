@@ -124,9 +124,9 @@ settings! {
     /// The camera. The default is a three-quarter view from the front right and slightly
     /// above, as thumbnails are taken (Blender's default camera sits there too).
     camera: CameraSettings {
-        azimuth: f32 = 30.0, -360 ..= 360; "azimuth", "Orbit angle about the up axis, degrees (0 looks at the model's front, +z; positive turns the eye to +x)";
+        azimuth: f32 = 30.0, -1e6 ..= 1e6; "azimuth", "Orbit angle about the up axis, degrees (0 looks at the model's front, +z; positive turns the eye to +x)";
         elevation: f32 = 20.0, -90 ..= 90; "elevation", "Angle above the horizon, degrees";
-        distance: f32 = 1.0, 0.01 ..= 100; "distance", "Distance, as a factor of the distance that fits the model";
+        distance: f32 = 1.0, 0.001 ..= 1e6; "distance", "Distance, as a factor of the distance that fits the model";
         fov: f32 = 30.0, 0.5 ..= 170; "fov", "Vertical field of view, degrees";
         ortho: bool = false; "ortho", "Orthographic projection";
         ortho_height: Option<f32> = None, 1e-9 ..= 1e9; "ortho-height", "World units spanning the image height (implies --ortho)";
@@ -152,7 +152,7 @@ settings! {
         iterations: Option<u32> = None, 0 ..= 10000; "iterations", "Diffusion iterations (overrides --scale)";
         device: AnalysisDevice = AnalysisDevice::Auto; "analysis", "Where the analysis and quantization run: auto (the CPU twin on software adapters), gpu or cpu";
         focus: Option<Vec2> = None; "focus", "Keep fine detail around X,Y (fractions of width and height, 0,0 top left)";
-        focus_radius: f32 = 0.25, 0.001 ..= 10; "focus-radius", "Radius of the focus, as a fraction of the image height";
+        focus_radius: f32 = 0.25, 1e-6 ..= 1e6; "focus-radius", "Radius of the focus, as a fraction of the image height";
     }
     /// Light warping (Section 5).
     warping: WarpingSettings {
@@ -161,7 +161,7 @@ settings! {
     /// Environment lighting and materials (Eq. 2).
     shading: ShadingSettings {
         env: EnvSource = EnvSource::Studio; "env", "Environment: studio, sky, or an equirectangular .hdr / .exr file";
-        env_rotate: f32 = 0.0, -360 ..= 360; "env-rotate", "Turn the environment about the up axis, degrees";
+        env_rotate: f32 = 0.0, -1e6 ..= 1e6; "env-rotate", "Turn the environment about the up axis, degrees";
         exposure: f32 = 0.0, -30 ..= 30; "exposure", "Exposure in stops";
         lights: usize = 54, 1 ..= 4096; "lights", "Pre-sampled environment lights (median cut)";
         material: MaterialName = MaterialName::default(); "material", "diffuse, plastic, glossy, metal, brushed, mirror or glass";
@@ -249,9 +249,10 @@ impl Verb {
         }
     }
 
-    /// Whether this verb uses `option`.
+    /// Whether this verb uses `option` (`quantize` always quantizes, and has no Eq. 3).
     pub fn uses(self, option: &Declared) -> bool {
-        self.sections().contains(&option.section)
+        let not_for_quantize = self == Verb::Quantize && matches!(option.key, "gamma" | "quantize");
+        self.sections().contains(&option.section) && !not_for_quantize
     }
 }
 
