@@ -52,7 +52,7 @@ pub fn inputs(patterns: &[String], manifest: Option<&Path>) -> Result<Vec<PathBu
         found.into_iter().for_each(&mut push);
     }
     if let Some(m) = manifest {
-        let text = std::fs::read_to_string(m).map_err(|e| Error::io(m, e))?;
+        let text = crate::files::read_text(m)?;
         let base = m.parent().unwrap_or(Path::new(""));
         for line in text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')) {
             let p = Path::new(line);
@@ -85,6 +85,53 @@ pub fn jobs(inputs: &[PathBuf], styles: &[String], outdir: &Path, ext: &str) -> 
         }
     }
     out
+}
+
+/// Refuses a plan that would lose data, before any job runs: an output that is one of the
+/// inputs (`batch 'dir/*.png' -o dir` could write `a-curvature.png` over an input of that
+/// name), or two jobs writing one file (`a/model.obj` and `b/model.obj` both make
+/// `model-STYLE.png`). The whole list is checked, so shards of it never collide either.
+pub fn check_plan(jobs: &[BatchJob]) -> Result<()> {
+    let inputs: std::collections::HashMap<PathBuf, &Path> =
+        jobs.iter().map(|j| (resolved(&j.input), j.input.as_path())).collect();
+    let mut planned: std::collections::HashMap<PathBuf, &BatchJob> = std::collections::HashMap::new();
+    for job in jobs {
+        let out = resolved(&job.output);
+        if let Some(input) = inputs.get(&out) {
+            return Err(Error::input(
+                &job.output,
+                format!(
+                    "would overwrite the input {} (write the batch into another folder)",
+                    input.display()
+                ),
+            ));
+        }
+        if let Some(first) = planned.insert(out, job) {
+            return Err(Error::input(
+                &job.output,
+                format!(
+                    "{} ({}) and {} ({}) would both write it (inputs with the same name: batch them into different folders)",
+                    first.input.display(),
+                    first.style,
+                    job.input.display(),
+                    job.style
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A path made absolute and free of `.`/`..` and links where its folder exists, so that two
+/// spellings of one file compare equal.
+fn resolved(p: &Path) -> PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    match (p.parent().map(std::fs::canonicalize), p.file_name()) {
+        (Some(Ok(dir)), Some(name)) => dir.join(name),
+        _ => std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()),
+    }
 }
 
 /// Parses "K/N" (1-based K).

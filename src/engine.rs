@@ -18,11 +18,6 @@ pub const MAX_SIDE: u32 = 16384;
 /// passes' buffers; see `check_size`).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 200;
 
-/// The memory a frame may take: `LIGHTWARP_MEMORY_MIB`, else 8 GiB.
-fn memory_budget() -> u64 {
-    std::env::var("LIGHTWARP_MEMORY_MIB").ok().and_then(|v| v.parse::<u64>().ok()).unwrap_or(8192) << 20
-}
-
 /// A GPU device with the gbuffer and analysis pipelines.
 pub struct Engine {
     /// The device.
@@ -133,7 +128,7 @@ impl Engine {
         // Everything a frame holds at once, GPU and CPU side: G-buffer 16 + albedo 8 + depth
         // 4, descriptor 16 + 2 x 16 state + 16 curvature, radiance 16, and their read-backs.
         let total = width as u64 * height as u64 * FRAME_BYTES_PER_PIXEL;
-        let budget = memory_budget();
+        let budget = crate::files::memory_budget()?;
         if total > budget {
             return Err(Error::Invalid(format!(
                 "--size {width}x{height} needs about {} MiB for one frame, more than the {} MiB budget \

@@ -32,6 +32,7 @@ pub mod color;
 pub mod engine;
 pub mod error;
 pub mod export;
+pub mod files;
 pub mod gbuffer;
 pub mod gpu;
 pub mod lines;

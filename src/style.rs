@@ -95,7 +95,7 @@ pub fn load(name_or_path: &str) -> Result<Preset> {
     };
     for c in &candidates {
         if c.is_file() {
-            let text = std::fs::read_to_string(c).map_err(|e| Error::io(c, e))?;
+            let text = crate::files::read_text(c)?;
             let stem = c.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             return parse(&text, c, &stem);
         }

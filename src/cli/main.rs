@@ -249,6 +249,7 @@ fn batch(cli: &Cli, b: &args::BatchArgs, m: &ArgMatches) -> Result<()> {
         per_style.insert(name.clone(), (preset.verb, settings));
     }
     let mut jobs = lightwarp::batch::jobs(&inputs, &styles, &b.outdir, &b.ext);
+    lightwarp::batch::check_plan(&jobs)?;
     if let Some(sh) = &b.shard {
         let (k, n) = lightwarp::batch::parse_shard(sh)?;
         jobs = lightwarp::batch::shard(jobs, k, n);

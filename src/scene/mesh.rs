@@ -92,10 +92,14 @@ impl IndexedMesh {
         }
         let n = self.positions.len() as u32;
         if let Some(f) = self.faces.iter().find(|f| f.iter().any(|&i| i >= n)) {
-            return Err(Error::input(
-                path,
-                format!("a face references vertex {} of {n}", f.iter().max().unwrap_or(&0) + 1),
-            ));
+            let i = *f.iter().max().unwrap_or(&0);
+            // Readers map negative indices to u32::MAX.
+            let what = if i == u32::MAX {
+                "a face has a negative vertex index".to_string()
+            } else {
+                format!("a face references vertex {} of {n}", i as u64 + 1)
+            };
+            return Err(Error::input(path, what));
         }
         Ok(())
     }

@@ -78,8 +78,12 @@ impl NormalImageSpec {
 
     /// The picture size, read from the header only.
     pub fn size(&self) -> Result<(u32, u32)> {
-        image::image_dimensions(&self.normals)
-            .map_err(|e| Error::input(&self.normals, format!("not a readable normal image: {e}")))
+        crate::files::check_regular(&self.normals)?;
+        let (w, h) = image::image_dimensions(&self.normals)
+            .map_err(|e| Error::input(&self.normals, format!("not a readable normal image: {e}")))?;
+        // Named here, with the file: the frame's own check would only name --size.
+        crate::files::check_declared_size(&self.normals, (w as u64, h as u64), 16)?;
+        Ok((w, h))
     }
 }
 
@@ -462,6 +466,7 @@ fn read_depth(path: &Path, w: u32, h: u32) -> Result<Vec<f32>> {
     if !is_exr {
         return Err(bad("the depth image must be an OpenEXR (.exr) file of linear depth".into()));
     }
+    crate::files::check_exr(path)?;
     let image = exr::prelude::read_first_flat_layer_from_file(path)
         .map_err(|e| bad(format!("not a readable OpenEXR depth image: {e}")))?;
     let layer = image.layer_data;

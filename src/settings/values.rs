@@ -117,6 +117,9 @@ fn floats<const N: usize>(text: &str) -> Result<[f32; N], String> {
     let bad = || format!(": expected {N} comma-separated numbers");
     let v: Vec<f32> =
         text.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(": NaN and infinite numbers are refused".into());
+    }
     v.try_into().map_err(|_| bad())
 }
 

@@ -72,9 +72,12 @@ impl Environment {
     }
 
     fn load_hdr(path: &Path) -> Result<Environment> {
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::files::open(path)?;
         let decoder = image::codecs::hdr::HdrDecoder::new(std::io::BufReader::new(file))
             .map_err(|e| Error::input(path, format!("not a Radiance HDR file: {e}")))?;
+        let (w, h) = image::ImageDecoder::dimensions(&decoder);
+        // RGB f32 as decoded, and the texels made from it.
+        crate::files::check_declared_size(path, (w as u64, h as u64), 24)?;
         let img = image::DynamicImage::from_decoder(decoder)
             .map_err(|e| Error::input(path, format!("corrupt Radiance HDR file: {e}")))?
             .to_rgb32f();
@@ -84,9 +87,7 @@ impl Environment {
     }
 
     fn load_exr(path: &Path) -> Result<Environment> {
-        if !path.exists() {
-            return Err(Error::io(path, std::io::Error::from(std::io::ErrorKind::NotFound)));
-        }
+        crate::files::check_exr(path)?;
         let image = exr::prelude::read_first_rgba_layer_from_file(
             path,
             |size, _| (size.0, vec![Vec3::ZERO; size.0 * size.1]),

@@ -38,9 +38,18 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     let mut out = Builder::default();
     let mut stack: Vec<(gltf::Node, Mat4, usize)> =
         roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    // glTF's nodes form trees: a node reached twice (two parents, a cycle, or listed twice)
+    // is refused, so the walk is linear in the file however its nodes are wired.
+    let mut seen = vec![false; doc.nodes().len()];
     while let Some((node, parent, depth)) = stack.pop() {
+        if std::mem::replace(&mut seen[node.index()], true) {
+            return Err(bad(format!(
+                "node {} is reached twice (glTF nodes form trees: one parent each)",
+                node.index()
+            )));
+        }
         if depth > 256 {
-            return Err(bad("the node hierarchy is deeper than 256 (a cycle?)".into()));
+            return Err(bad("the node hierarchy is deeper than 256".into()));
         }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
@@ -211,7 +220,7 @@ fn load_buffers(file: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>> {
                 }
                 gltf::buffer::Source::Uri(uri) => {
                     let side = path.parent().unwrap_or(Path::new("")).join(percent_decode(uri));
-                    std::fs::read(&side).map_err(|e| Error::io(&side, e))?
+                    crate::files::read(&side)?
                 }
             };
             if data.len() < b.length() {

@@ -71,14 +71,13 @@ impl Format {
 
 /// Loads a mesh file by extension, checking that the content is of that format.
 pub fn load(path: &Path) -> Result<Mesh> {
-    if path.is_dir() {
-        return Err(Error::input(path, "is a directory, not a mesh file"));
-    }
+    // What the path is comes first: a directory or a FIFO is named as such, whatever its name.
+    crate::files::check_regular(path)?;
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let Some(format) = Format::from_extension(&ext) else {
         return Err(Error::input(path, format!("unsupported mesh format '.{ext}' (expected {EXTENSIONS})")));
     };
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::files::read(path)?;
     parse(&bytes, format, path)
 }
 

@@ -17,8 +17,8 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     let mut reader = std::io::BufReader::new(bytes);
     // MTL files next to the OBJ give base colours (Kd); a missing one is no error.
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |p| tobj::load_mtl(dir.join(p)))
-        .map_err(|e| {
+    let (models, materials) =
+        tobj::load_obj_buf(&mut reader, &opts, |p| load_mtl(&dir.join(p))).map_err(|e| {
             let text = String::from_utf8_lossy(bytes);
             let at = first_bad_line(&text).map(|n| format!(" at line {n}")).unwrap_or_default();
             Error::input(path, format!("malformed OBJ{at}: {e}"))
@@ -62,6 +62,16 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
         mesh.colors = Some(colors);
     }
     mesh.into_mesh(path)
+}
+
+/// An MTL file through our reader (a regular file within the budget: `mtllib /dev/zero`
+/// would be one endless line); a missing or unreadable one is no error, just no colours.
+fn load_mtl(path: &Path) -> tobj::MTLLoadResult {
+    let bytes = crate::files::read(path).map_err(|e| {
+        log::warn!("{e}: materials ignored");
+        tobj::LoadError::OpenFileFailed
+    })?;
+    tobj::load_mtl_buf(&mut std::io::BufReader::new(bytes.as_slice()))
 }
 
 /// The first `v`/`vn`/`vt`/`f` line whose fields are not numbers (1-based), to point the

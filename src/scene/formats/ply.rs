@@ -230,6 +230,25 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     let mut colors = Vec::new();
     let mut saw_vertices = false;
     for element in &h.elements {
+        // Work bounded by what the file holds: an instance takes at least a byte, and an
+        // element without properties has nothing to read (a count of 2^64 - 1 would spin).
+        if element.count > 0 && element.props.is_empty() {
+            return Err(Error::input(
+                path,
+                format!("PLY element '{}' has {} instances but no properties", element.name, element.count),
+            ));
+        }
+        if element.count > data.len() {
+            return Err(Error::input(
+                path,
+                format!(
+                    "PLY element '{}' declares {} instances, more than the file's {} bytes can hold",
+                    element.name,
+                    element.count,
+                    data.len()
+                ),
+            ));
+        }
         let fields = Fields::of(element);
         let mut row = vec![0.0; element.props.len()];
         let mut list = Vec::new();
