@@ -169,7 +169,12 @@ pub fn run(
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(job) = jobs.get(i) else { break };
                 let t = Instant::now();
-                let result = run_one(job).map_err(|e| e.to_string());
+                // A job that panics (a bug) fails alone: the batch reports it and goes on.
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_one(job)))
+                    .unwrap_or_else(|panic| {
+                        Err(Error::Invalid(format!("internal error: {}", panic_message(&panic))))
+                    })
+                    .map_err(|e| e.to_string());
                 let outcome = Outcome { job: job.clone(), result, time: t.elapsed() };
                 progress(done.fetch_add(1, Ordering::SeqCst) + 1, jobs.len(), &outcome);
                 results.lock().unwrap_or_else(|p| p.into_inner()).push((i, outcome));
@@ -179,6 +184,15 @@ pub fn run(
     let mut out = results.into_inner().unwrap_or_else(|p| p.into_inner());
     out.sort_by_key(|(i, _)| *i);
     out.into_iter().map(|(_, o)| o).collect()
+}
+
+/// The message a panic carried.
+fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic".into())
 }
 
 /// The closing table: one row per job, then totals and throughput.
@@ -206,4 +220,31 @@ pub fn summary(outcomes: &[Outcome], wall: Duration) -> String {
         (outcomes.len() - failed) as f64 / secs
     ));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_job_that_panics_fails_alone_and_the_batch_goes_on() {
+        let jobs: Vec<BatchJob> = (0..5)
+            .map(|i| BatchJob {
+                input: format!("m{i}.obj").into(),
+                style: "s".into(),
+                output: format!("o{i}.png").into(),
+            })
+            .collect();
+        let run_one = |job: &BatchJob| -> Result<()> {
+            if job.input == Path::new("m2.obj") {
+                panic!("a bug in one job");
+            }
+            Ok(())
+        };
+        let outcomes = run(&jobs, 2, &run_one, &|_, _, _| {});
+        assert_eq!(outcomes.len(), 5, "every job ran");
+        let failed: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_err()).collect();
+        assert_eq!(failed.len(), 1);
+        assert!(failed[0].result.as_ref().unwrap_err().contains("a bug in one job"));
+    }
 }

@@ -67,9 +67,12 @@ pub fn remove_pending() {
     }
 }
 
+/// A short temporary name beside `path` (an output name near the 255-byte limit still has
+/// room), unique per process and file.
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.lightwarp-tmp", std::process::id()))
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    path.with_file_name(format!(".{}-{n}.lightwarp-tmp", std::process::id()))
 }
 
 /// Encodes an RGBA image as PNG; `path` only names the target in errors.

@@ -101,7 +101,7 @@ pub fn load(name_or_path: &str) -> Result<Preset> {
         }
     }
     if path.extension().is_some() {
-        return Err(Error::io(path, std::io::Error::from(std::io::ErrorKind::NotFound)));
+        return Err(Error::input(path, "no such style file"));
     }
     let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
     Err(Error::Invalid(format!(

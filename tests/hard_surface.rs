@@ -390,4 +390,9 @@ fn gltf_geometry_is_still_checked_strictly() {
     assert!(msg.contains("type.gltf") && msg.contains("malformed glTF"), "{msg}");
     let msg = edited("view.gltf", "\"bufferView\": 0", "\"bufferView\": 9");
     assert!(msg.contains("view.gltf") && msg.contains("malformed glTF"), "{msg}");
+    // A stride shorter than an element (the gltf crate's reader panicked on it).
+    let msg = edited("stride.gltf", "\"byteLength\": 288,", "\"byteLength\": 288, \"byteStride\": 4,");
+    assert!(msg.contains("stride.gltf") && msg.contains("a stride of 4 bytes for 12-byte elements"), "{msg}");
+    let msg = edited("overrun.gltf", "\"byteLength\": 288,", "\"byteLength\": 200,");
+    assert!(msg.contains("overrun.gltf") && msg.contains("overrun"), "{msg}");
 }

@@ -284,6 +284,15 @@ impl Builder {
         if prim.attributes().any(|(_, a)| a.count() == 0) {
             return Err("an accessor with no elements".into());
         }
+        // Every accessor read is checked against its view and buffer first: the crate's
+        // reader panics on a stride shorter than an element, for one.
+        for (name, acc) in prim
+            .attributes()
+            .map(|(s, a)| (format!("{s:?}"), a))
+            .chain(prim.indices().map(|a| ("indices".into(), a)))
+        {
+            check_accessor(&acc, buffers).map_err(|e| format!("{name} accessor {}: {e}", acc.index()))?;
+        }
         let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
         let out_of_range = || "accessor data lies outside its buffer".to_string();
         let positions: Vec<Vec3> = reader
@@ -341,6 +350,35 @@ impl Builder {
         }
         self.mesh
     }
+}
+
+/// Checks that every element of `acc` lies inside its buffer view and the view inside its
+/// buffer, with a stride no shorter than an element (all in u64, so no count overflows).
+fn check_accessor(acc: &gltf::Accessor, buffers: &[Vec<u8>]) -> std::result::Result<(), String> {
+    if acc.sparse().is_some() {
+        return Err("sparse accessors are not read by lightwarp".into());
+    }
+    let view = acc.view().ok_or("no buffer view (all-zero data)")?;
+    let elem = acc.size() as u64;
+    let stride = view.stride().map_or(elem, |s| s as u64);
+    if stride < elem {
+        return Err(format!("a stride of {stride} bytes for {elem}-byte elements"));
+    }
+    let count = acc.count() as u64;
+    if count == 0 {
+        return Err("no elements".into());
+    }
+    let end = (acc.offset() as u64)
+        .checked_add((count - 1).checked_mul(stride).ok_or("too many elements")?)
+        .and_then(|e| e.checked_add(elem));
+    if end.is_none_or(|e| e > view.length() as u64) {
+        return Err(format!("{count} elements overrun its {}-byte buffer view", view.length()));
+    }
+    let buffer = buffers.get(view.buffer().index()).map_or(0, |b| b.len() as u64);
+    if view.offset() as u64 + view.length() as u64 > buffer {
+        return Err(format!("buffer view {} lies outside its {buffer}-byte buffer", view.index()));
+    }
+    Ok(())
 }
 
 /// Triangles of a list, strip or fan (strips alternate their winding back).
