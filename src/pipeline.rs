@@ -303,7 +303,15 @@ impl ViewSpec {
         crate::settings::check_range("image.supersample", k)?;
         let (w, h) = self.size;
         engine.check_size(w, h)?;
-        engine.check_size(w * k, h * k)
+        // The supersampled frame is what the GPU holds; say so in the user's terms.
+        engine.check_size(w * k, h * k).map_err(|e| {
+            let why = e.to_string().replace(&format!("--size {}x{} ", w * k, h * k), "");
+            Error::Invalid(format!(
+                "--size {w}x{h} at --supersample {k} renders {}x{}, which {why}",
+                w * k,
+                h * k
+            ))
+        })
     }
 
     /// The spec of a normal image file input.

@@ -283,3 +283,30 @@ fn sigterm_and_sighup_leave_no_temporary_files() {
         assert!(!dir.path().join("spin.png").exists(), "{signal}: no animation from a stopped run");
     }
 }
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_supersampled_size_is_named_in_the_users_terms() {
+    refused(
+        &["curvature", "-o", "never.png", "--size", "16384x1"],
+        &[],
+        "--size 16384x1 at --supersample 2 renders 32768x2",
+    );
+}
+
+#[test]
+fn messages_say_what_the_user_wrote() {
+    // A remote buffer is named as remote, not as a missing file.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::hard("box.gltf")).unwrap();
+    let start = text.find("data:application").unwrap();
+    let end = start + text[start..].find('"').unwrap();
+    let remote = write(
+        dir.path(),
+        "remote.gltf",
+        format!("{}http://example.invalid/box.bin{}", &text[..start], &text[end..]).as_bytes(),
+    );
+    refused(&["curvature", &remote, "-o", "never.png"], &[], "reads only files beside the glTF");
+    // A missing style file.
+    refused(&["render", "--style", "/no/such/style.toml", "-o", "never.png"], &[], "no such style file");
+}

@@ -218,6 +218,12 @@ fn load_buffers(file: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>> {
                         .decode(payload)
                         .map_err(|e| bad(format!("buffer {}: bad base64 ({e})", b.index())))?
                 }
+                gltf::buffer::Source::Uri(uri) if uri.contains("://") => {
+                    return Err(bad(format!(
+                        "buffer {} is at '{uri}': lightwarp reads only files beside the glTF, the GLB chunk and data: URIs",
+                        b.index()
+                    )));
+                }
                 gltf::buffer::Source::Uri(uri) => {
                     let side = path.parent().unwrap_or(Path::new("")).join(percent_decode(uri));
                     crate::files::read(&side)?
