@@ -185,7 +185,7 @@ fn bad_meshes_are_refused_cleanly() {
         (bad_obj(d, "nan.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"), "NaN or infinite"),
         (bad_obj(d, "inf.obj", b"v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n"), "NaN or infinite"),
         (bad_obj(d, "flat.obj", b"v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n"), "degenerate"),
-        (bad_obj(d, "index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"), "out of bounds"),
+        (bad_obj(d, "index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"), "index 7 is out of range"),
         (bad_obj(d, "binary.obj", &[0xff, 0xfe, 0x00, 0x12, 0x80, 0x81]), "not a text OBJ"),
         (bad_obj(d, "mesh.stl", b"solid x\nendsolid x\n"), "unsupported mesh format"),
         (d.join("missing.obj").to_str().unwrap().to_string(), "No such file"),

@@ -310,3 +310,26 @@ fn messages_say_what_the_user_wrote() {
     // A missing style file.
     refused(&["render", "--style", "/no/such/style.toml", "-o", "never.png"], &[], "no such style file");
 }
+
+#[test]
+fn an_obj_index_beyond_the_file_is_refused_not_overflowed() {
+    // Found by tests/fuzz.rs: tobj multiplied such an index unchecked and overflowed.
+    let dir = tempfile::tempdir().unwrap();
+    let obj = write(dir.path(), "far.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//-117\n");
+    refused(&["curvature", &obj, "-o", "never.png"], &[], "index -117 is out of range (1 normals so far)");
+}
+
+#[test]
+fn gltf_references_and_types_the_crate_trusts_are_checked_first() {
+    // Found by tests/fuzz.rs: a primitive naming a missing accessor, and POSITION as VEC2,
+    // each panicked inside the gltf crate.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::hard("box.gltf")).unwrap();
+    for (name, from, to, says) in [
+        ("noaccessors.gltf", "\"accessors\"", "\"accessor0s\"", "but the file has 0 accessors"),
+        ("vec2.gltf", "\"type\": \"VEC3\"", "\"type\": \"VEC2\"", "is not an allowed type here"),
+    ] {
+        let gltf = write(dir.path(), name, text.replacen(from, to, 1).as_bytes());
+        refused(&["curvature", &gltf, "-o", "never.png"], &[], says);
+    }
+}

@@ -124,6 +124,19 @@ fn strip_unused(root: &mut Value) -> std::result::Result<Vec<String>, String> {
             _ => {}
         }
     }
+    // The crate's validation indexes accessors by POSITION before checking the index.
+    let accessors = obj.get("accessors").and_then(Value::as_array).map_or(0, Vec::len);
+    for (m, mesh) in obj.get("meshes").and_then(Value::as_array).into_iter().flatten().enumerate() {
+        for (p, prim) in mesh.get("primitives").and_then(Value::as_array).into_iter().flatten().enumerate() {
+            let position = prim.get("attributes").and_then(|a| a.get("POSITION")).and_then(Value::as_u64);
+            if position.is_some_and(|i| i as usize >= accessors) {
+                return Err(format!(
+                    "mesh {m} primitive {p}: POSITION is accessor {}, but the file has {accessors} accessors",
+                    position.unwrap_or(0)
+                ));
+            }
+        }
+    }
     let mut attributes = std::collections::BTreeSet::new();
     let mut targets = false;
     for node in array_items(obj.get_mut("nodes")) {
@@ -292,12 +305,13 @@ impl Builder {
         }
         // Every accessor read is checked against its view and buffer first: the crate's
         // reader panics on a stride shorter than an element, for one.
-        for (name, acc) in prim
-            .attributes()
-            .map(|(s, a)| (format!("{s:?}"), a))
-            .chain(prim.indices().map(|a| ("indices".into(), a)))
+        for (semantic, acc) in
+            prim.attributes().map(|(s, a)| (Some(s), a)).chain(prim.indices().map(|a| (None, a)))
         {
-            check_accessor(&acc, buffers).map_err(|e| format!("{name} accessor {}: {e}", acc.index()))?;
+            let name = semantic.as_ref().map_or("indices".to_string(), |s| format!("{s:?}"));
+            check_kind(semantic.as_ref(), &acc)
+                .and_then(|()| check_accessor(&acc, buffers))
+                .map_err(|e| format!("{name} accessor {}: {e}", acc.index()))?;
         }
         let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
         let out_of_range = || "accessor data lies outside its buffer".to_string();
@@ -356,6 +370,22 @@ impl Builder {
         }
         self.mesh
     }
+}
+
+/// The element types glTF allows for what lightwarp reads (the crate's reader assumes them).
+fn check_kind(semantic: Option<&gltf::Semantic>, acc: &gltf::Accessor) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType as D, Dimensions as N};
+    use gltf::Semantic as S;
+    let (dims, types): (&[N], &[D]) = match semantic {
+        Some(S::Positions | S::Normals) => (&[N::Vec3], &[D::F32]),
+        Some(S::Colors(_)) => (&[N::Vec3, N::Vec4], &[D::F32, D::U8, D::U16]),
+        Some(_) => return Ok(()),
+        None => (&[N::Scalar], &[D::U8, D::U16, D::U32]),
+    };
+    if !dims.contains(&acc.dimensions()) || !types.contains(&acc.data_type()) {
+        return Err(format!("{:?} of {:?} is not an allowed type here", acc.dimensions(), acc.data_type()));
+    }
+    Ok(())
 }
 
 /// Checks that every element of `acc` lies inside its buffer view and the view inside its

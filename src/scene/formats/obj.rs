@@ -13,6 +13,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     if std::str::from_utf8(bytes).is_err() {
         return Err(Error::input(path, "not a text OBJ file (invalid UTF-8)"));
     }
+    let text = std::str::from_utf8(bytes).expect("checked above");
+    check_face_indices(text)
+        .map_err(|(line, e)| Error::input(path, format!("malformed OBJ at line {line}: {e}")))?;
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     let mut reader = std::io::BufReader::new(bytes);
     // MTL files next to the OBJ give base colours (Kd); a missing one is no error.
@@ -62,6 +65,41 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
         mesh.colors = Some(colors);
     }
     mesh.into_mesh(path)
+}
+
+/// Every face index must name a vertex, texture coordinate or normal defined before it
+/// (negative ones count back from the last): tobj computes offsets from them unchecked,
+/// and an index beyond the file overflowed there (found by tests/fuzz.rs).
+fn check_face_indices(text: &str) -> std::result::Result<(), (usize, String)> {
+    let mut count = [0i64; 3]; // v, vt, vn so far
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => count[0] += 1,
+            Some("vt") => count[1] += 1,
+            Some("vn") => count[2] += 1,
+            Some("f" | "l" | "p") => {
+                for corner in words {
+                    for (k, part) in corner.split('/').enumerate().take(3) {
+                        if part.is_empty() {
+                            continue;
+                        }
+                        let kind = ["vertices", "texture coordinates", "normals"][k];
+                        let i: i64 =
+                            part.parse().map_err(|_| (n + 1, format!("'{part}' is not an index")))?;
+                        if i == 0 || i.unsigned_abs() > count[k] as u64 {
+                            return Err((
+                                n + 1,
+                                format!("index {i} is out of range ({} {kind} so far)", count[k]),
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// An MTL file through our reader (a regular file within the budget: `mtllib /dev/zero`
