@@ -78,9 +78,15 @@ fn fuzz(target: &str, seeds: &[PathBuf], parse: impl Fn(&[u8], &Path) + std::pan
             let bytes = mutate(&seed, &mut rng);
             let file = dir.path().join(seed_path.file_name().unwrap());
             std::fs::write(&file, &bytes).unwrap();
-            if std::panic::catch_unwind(|| parse(&bytes, &file)).is_err() {
-                let keep = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fuzz-failures");
-                std::fs::create_dir_all(&keep).unwrap();
+            // The case in flight is kept until it passes: an abort (which no catch_unwind
+            // sees) leaves it behind as target/fuzz-failures/in-flight-TARGET.
+            let keep = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fuzz-failures");
+            std::fs::create_dir_all(&keep).unwrap();
+            let in_flight = keep.join(format!("in-flight-{target}"));
+            std::fs::write(&in_flight, &bytes).unwrap();
+            if std::panic::catch_unwind(|| parse(&bytes, &file)).is_ok() {
+                let _ = std::fs::remove_file(&in_flight);
+            } else {
                 let name = format!("{target}-{case}-{}", seed_path.file_name().unwrap().to_string_lossy());
                 std::fs::write(keep.join(&name), &bytes).unwrap();
                 panic!(
