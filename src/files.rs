@@ -92,7 +92,44 @@ pub fn check_exr(path: &Path) -> Result<()> {
         .map_err(|e| Error::input(path, format!("not a readable OpenEXR file: {e}")))?;
     let header = meta.headers.first().ok_or_else(|| Error::input(path, "an OpenEXR file without layers"))?;
     let size = header.layer_size;
-    check_declared_size(path, (size.0 as u64, size.1 as u64), 16 * header.channels.list.len().max(1) as u64)
+    let channels = header.channels.list.len().max(1) as u64;
+    check_declared_size(path, (size.0 as u64, size.1 as u64), 16 * channels)?;
+    if matches!(
+        header.compression,
+        exr::compression::Compression::DWAA(_) | exr::compression::Compression::DWAB(_)
+    ) {
+        // A block holds at most 256 lines (DWAB) of four-byte samples.
+        check_dwa_chunks(path, size.0 as u64 * 256 * channels * 4)?;
+    }
+    Ok(())
+}
+
+/// The counts and sizes each DWA chunk declares (11 little-endian u64 before its sections)
+/// must fit the block they encode: the exr crate's decoder reserves them unchecked, and a
+/// crafted count of 2^60 aborted the process (found by tests/fuzz.rs).
+fn check_dwa_chunks(path: &Path, block_bytes: u64) -> Result<()> {
+    let bad = |e: exr::error::Error| Error::input(path, format!("not a readable OpenEXR file: {e}"));
+    let reader = exr::block::read(std::io::BufReader::new(open(path)?), false).map_err(bad)?;
+    for chunk in reader.all_chunks(false).map_err(bad)? {
+        let bytes = match chunk.map_err(bad)?.compressed_block {
+            exr::block::chunk::CompressedBlock::ScanLine(b) => b.compressed_pixels_le,
+            exr::block::chunk::CompressedBlock::Tile(b) => b.compressed_pixels_le,
+            _ => continue,
+        };
+        // version, then nine sizes and counts, then the AC compression.
+        let counter = |k: usize| {
+            bytes.get(8 * k..8 * k + 8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+        };
+        for k in 1..=9 {
+            if let Some(n) = counter(k).filter(|&n| n > block_bytes) {
+                return Err(Error::input(
+                    path,
+                    format!("a DWA chunk declares a section of {n} bytes or values, more than its block holds ({block_bytes})"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Decoder limits for the image crate from the same rules: it checks a header's size

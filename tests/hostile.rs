@@ -335,11 +335,14 @@ fn gltf_references_and_types_the_crate_trusts_are_checked_first() {
 }
 
 /// Found by tests/fuzz.rs (15,000 cases per seed): a DWAB EXR whose DC section declares
-/// 2⁶⁰ values makes the exr crate's decoder reserve that much memory, and the process
-/// aborts. Fixing it needs the chunk headers checked before decoding (open in issue 11).
-#[ignore = "open: the exr crate's DWA decoder reserves a size read from the file (issue 11)"]
+/// 2⁶⁰ values made the exr crate's decoder reserve that much memory, and the process
+/// aborted; the chunk headers are now checked before decoding.
 #[test]
 fn a_dwa_exr_declaring_a_huge_section_is_refused_not_aborted() {
     let exr = data_arg("fuzz/dwa_alloc_abort.exr");
-    refused(&["render", "--env", &exr, "-o", "never.png", "--size", "32x24"], &[], "dwa_alloc_abort.exr");
+    refused(
+        &["render", "--env", &exr, "-o", "never.png", "--size", "32x24"],
+        &[],
+        "more than its block holds",
+    );
 }
