@@ -15,12 +15,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Writes several files as one outcome: every file goes to a temporary file beside its
-/// target first, and only when all are written are they renamed into place. On failure
-/// nothing is left behind.
+/// target first; only when all are written are they moved into place, each old file kept
+/// aside until every move has worked, so a failure at any point leaves the targets as they
+/// were and nothing else behind.
 pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
+    let backups: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
     let _pending = Pending::register(&temps);
     let cleanup = || temps.iter().for_each(|t| drop(std::fs::remove_file(t)));
+    let cannot =
+        |path: &Path, e: std::io::Error| Error::input(path, format!("cannot be written there ({e})"));
+    for (path, _) in files {
+        if path.exists() && !path.is_file() {
+            return Err(Error::input(path, "exists and is not a regular file: refusing to replace it"));
+        }
+    }
     for ((path, bytes), tmp) in files.iter().zip(&temps) {
         let written = std::fs::File::create(tmp).and_then(|mut f| {
             f.write_all(bytes)?;
@@ -28,13 +37,38 @@ pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
         });
         if let Err(e) = written {
             cleanup();
-            return Err(Error::io(path, e));
+            return Err(cannot(path, e));
         }
     }
-    for ((path, _), tmp) in files.iter().zip(&temps) {
-        if let Err(e) = std::fs::rename(tmp, path) {
+    // Moved so far: (target, whether an old file was set aside).
+    let mut moved: Vec<(&Path, &PathBuf, bool)> = Vec::new();
+    let undo = |moved: &[(&Path, &PathBuf, bool)]| {
+        for (path, backup, had_old) in moved.iter().rev() {
+            let _ = std::fs::remove_file(path);
+            if *had_old {
+                let _ = std::fs::rename(backup, path);
+            }
+        }
+    };
+    for (((path, _), tmp), backup) in files.iter().zip(&temps).zip(&backups) {
+        let had_old = path.exists();
+        let step = (if had_old { std::fs::rename(path, backup) } else { Ok(()) }).and_then(|()| {
+            std::fs::rename(tmp, path).inspect_err(|_| {
+                if had_old {
+                    let _ = std::fs::rename(backup, path);
+                }
+            })
+        });
+        if let Err(e) = step {
+            undo(&moved);
             cleanup();
-            return Err(Error::io(path, e));
+            return Err(cannot(path, e));
+        }
+        moved.push((path, backup, had_old));
+    }
+    for (_, backup, had_old) in &moved {
+        if *had_old {
+            let _ = std::fs::remove_file(backup);
         }
     }
     Ok(())
@@ -147,4 +181,37 @@ pub fn encode_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<Vec<u8
         ("H", col(&|i| desc.mean(i))),
     ];
     encode_exr(path, gb.width, gb.height, channels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_move_leaves_every_target_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = dir.path().join("a.png");
+        std::fs::write(&first, b"old").unwrap();
+        // A second target in a folder that goes away once the temporary files are written is
+        // hard to stage; a read-only file system is not available to tests. So the move is
+        // made to fail by a target name the file system refuses (too long), after the
+        // temporary files (short names) were written.
+        let second = dir.path().join(format!("{}.png", "b".repeat(300)));
+        let err = write_files(&[(&first, b"new".to_vec()), (&second, b"new".to_vec())]).unwrap_err();
+        assert!(err.to_string().contains("bbb.png"), "{err}");
+        assert_eq!(std::fs::read(&first).unwrap(), b"old", "the first output was put back");
+        let names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["a.png"], "nothing else is left");
+        // And when every move works, the new files are in place.
+        let third = dir.path().join("c.png");
+        write_files(&[(&first, b"new".to_vec()), (&third, b"3".to_vec())]).unwrap();
+        assert_eq!(
+            (std::fs::read(&first).unwrap(), std::fs::read(&third).unwrap()),
+            (b"new".to_vec(), b"3".to_vec())
+        );
+    }
 }
