@@ -14,6 +14,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_files(&[(path, bytes.to_vec())])
 }
 
+/// Refuses an output path that exists and is not a regular file (a directory, device or
+/// FIFO): lightwarp replaces files, nothing else.
+pub fn check_replaceable(path: &Path) -> Result<()> {
+    if path.exists() && !path.is_file() {
+        return Err(Error::input(
+            path,
+            "exists and is not a regular file (a directory, device or FIFO): refusing to replace it",
+        ));
+    }
+    Ok(())
+}
+
 /// Writes several files as one outcome: every file goes to a temporary file beside its
 /// target first; only when all are written are they moved into place, each old file kept
 /// aside until every move has worked, so a failure at any point leaves the targets as they
@@ -26,9 +38,7 @@ pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     let cannot =
         |path: &Path, e: std::io::Error| Error::input(path, format!("cannot be written there ({e})"));
     for (path, _) in files {
-        if path.exists() && !path.is_file() {
-            return Err(Error::input(path, "exists and is not a regular file: refusing to replace it"));
-        }
+        check_replaceable(path)?;
     }
     for ((path, bytes), tmp) in files.iter().zip(&temps) {
         let written = std::fs::File::create(tmp).and_then(|mut f| {

@@ -232,12 +232,7 @@ pub fn check_output(output: &Path, expected: &str, inputs: &[&Path]) -> Result<(
         let list = expected.split('|').map(|e| format!(".{e}")).collect::<Vec<_>>().join(" or ");
         return Err(Error::input(output, format!("the output must be a {list} file")));
     }
-    if output.exists() && !output.is_file() {
-        return Err(Error::input(
-            output,
-            "exists and is not a regular file (a directory, device or FIFO): refusing to replace it",
-        ));
-    }
+    export::check_replaceable(output)?;
     let out = std::fs::canonicalize(output).ok();
     for input in inputs {
         if out.is_some() && std::fs::canonicalize(input).ok() == out {

@@ -44,6 +44,14 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// A PLY file: `vertices` x, y, z floats, then the `more` header lines, then `body`.
+fn ply_file(format: &str, vertices: u64, more: &str, body: &[u8]) -> Vec<u8> {
+    let header = format!(
+        "ply\nformat {format} 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\nproperty float z\n{more}end_header\n"
+    );
+    [header.as_bytes(), body].concat()
+}
+
 fn mkfifo(path: &Path) {
     let ok = Command::new("mkfifo").arg(path).status().map(|s| s.success()).unwrap_or(false);
     assert!(ok, "mkfifo {} failed", path.display());
@@ -171,15 +179,11 @@ fn tiny_files_that_declare_endless_work_end_quickly() {
     let ply = write(
         dir.path(),
         "empty_element.ply",
-        b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement junk 18446744073709551615\nend_header\n\
-          \0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0",
+        &ply_file("binary_little_endian", 3, "element junk 18446744073709551615\n", &[0; 36]),
     );
     refused(&["curvature", &ply, "-o", "never.png"], &[], "junk");
-    let counted = write(
-        dir.path(),
-        "counted.ply",
-        b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
-    );
+    let counted =
+        write(dir.path(), "counted.ply", &ply_file("binary_little_endian", 1_000_000_000_000, "", &[]));
     refused(&["curvature", &counted, "-o", "never.png"], &[], "more than the file");
     // Each node lists the next one twice: 2^60 paths if walked naively.
     let nodes: Vec<String> =
@@ -195,11 +199,8 @@ fn tiny_files_that_declare_endless_work_end_quickly() {
 #[test]
 fn a_negative_ply_index_is_named_as_negative() {
     let dir = tempfile::tempdir().unwrap();
-    let ply = write(
-        dir.path(),
-        "neg.ply",
-        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n",
-    );
+    let faces = "element face 1\nproperty list uchar int vertex_indices\n";
+    let ply = write(dir.path(), "neg.ply", &ply_file("ascii", 3, faces, b"0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n"));
     refused(&["curvature", &ply, "-o", "never.png"], &[], "negative vertex index");
 }
 

@@ -301,15 +301,6 @@ impl Settings {
         Ok(())
     }
 
-    /// The options whose value differs from the default, as `(section.key, value)`.
-    pub fn changed(&self) -> Vec<(String, toml::Value)> {
-        let d = Settings::default();
-        OPTIONS
-            .iter()
-            .filter_map(|o| Some((o.name(), (o.get)(self)?)).filter(|(_, v)| Some(v) != (o.get)(&d).as_ref()))
-            .collect()
-    }
-
     /// The camera the settings describe.
     pub fn camera(&self) -> Result<CameraSpec> {
         let c = &self.camera;
