@@ -4,10 +4,14 @@
 //! manifest, or Mesa's EGL and a DRI driver for GL); creating a device here would mean
 //! building wgpu twice. Where a driver is found but no adapter answers, the GPU tests fail
 //! (tests/common::engines), and with LIGHTWARP_REQUIRE_GPU set (CI) they always run.
+//!
+//! Likewise `lightwarp_no_userns`: tests/faults.rs mounts a full disk and a read-only folder
+//! in a private user namespace, which some kernels and containers forbid.
 
 use std::path::Path;
 
 fn main() {
+    userns();
     println!("cargo::rustc-check-cfg=cfg(lightwarp_no_gpu)");
     for var in ["LIGHTWARP_REQUIRE_GPU", "VK_ICD_FILENAMES", "VK_DRIVER_FILES", "WGPU_BACKEND"] {
         println!("cargo::rerun-if-env-changed={var}");
@@ -50,4 +54,18 @@ fn gl() -> bool {
     let dri =
         ["/usr/lib/x86_64-linux-gnu/dri", "/usr/lib/aarch64-linux-gnu/dri", "/usr/lib64/dri", "/usr/lib/dri"];
     EGL_DIRS.iter().any(|d| has_manifest(d)) && dri.iter().any(|d| Path::new(d).is_dir())
+}
+
+/// Sets `lightwarp_no_userns` unless `unshare` can make a user and mount namespace here.
+fn userns() {
+    println!("cargo::rustc-check-cfg=cfg(lightwarp_no_userns)");
+    let ok = std::process::Command::new("unshare")
+        .args(["--user", "--map-root-user", "--mount", "true"])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        println!("cargo::rustc-cfg=lightwarp_no_userns");
+        println!("cargo::warning=no unprivileged user namespaces (unshare -rm): full-disk and read-only tests are ignored");
+    }
 }

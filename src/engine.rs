@@ -70,8 +70,10 @@ impl<T> LastMade<T> {
 pub struct PreparedMesh {
     /// The uploaded corners.
     pub mesh: GpuMesh,
-    /// The vertices faces use, for camera framing.
+    /// The vertices faces use, for camera framing (moved like the mesh).
     pub points: Vec<glam::Vec3>,
+    /// How the mesh was moved before upload ([`crate::scene::Mesh::placed`]).
+    pub placement: crate::scene::Placement,
     /// The mesh it came from when that was in memory: held, so that its address (the cache
     /// key) cannot name another mesh while this one is cached.
     pub source: Option<Arc<crate::scene::Mesh>>,

@@ -31,6 +31,7 @@ pub fn check_replaceable(path: &Path) -> Result<()> {
 /// aside until every move has worked, so a failure at any point leaves the targets as they
 /// were and nothing else behind.
 pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
+    let _writing = WRITING.lock().unwrap_or_else(|p| p.into_inner());
     let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
     let backups: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
     let _pending = Pending::register(&temps);
@@ -84,6 +85,27 @@ pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     Ok(())
 }
 
+/// Held while files are written and moved into place: [`stop`] waits for it, so a signal
+/// stops a run between two commits, never inside one.
+static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Ends the process for a signal with exit `code`: waits (up to 10 s, for a disk that
+/// hangs) until a write in progress has finished or undone itself, so every output is as
+/// it was or wholly new, then removes any temporary file still pending.
+pub fn stop(code: i32) -> ! {
+    let start = std::time::Instant::now();
+    let _held = loop {
+        match WRITING.try_lock() {
+            Ok(g) => break Some(g),
+            Err(std::sync::TryLockError::Poisoned(p)) => break Some(p.into_inner()),
+            Err(_) if start.elapsed() > std::time::Duration::from_secs(10) => break None,
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(5)),
+        }
+    };
+    remove_pending();
+    std::process::exit(code)
+}
+
 /// Temporary files being written right now, so an interrupt can remove them.
 static PENDING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 
@@ -103,9 +125,8 @@ impl Drop for Pending {
     }
 }
 
-/// Removes every temporary file still being written (call from an interrupt handler before
-/// exiting, so an interrupted run leaves no partial file).
-pub fn remove_pending() {
+/// Removes every temporary file still being written.
+fn remove_pending() {
     for p in PENDING.lock().unwrap_or_else(|p| p.into_inner()).drain(..) {
         let _ = std::fs::remove_file(p);
     }

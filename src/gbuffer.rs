@@ -34,6 +34,14 @@ pub struct GBuffer {
 }
 
 impl GBuffer {
+    /// Depths and footprints scaled back to the model's units, for a G-buffer rendered of a
+    /// mesh moved by `placement`.
+    pub fn in_model_units(mut self, placement: &crate::scene::Placement) -> GBuffer {
+        self.texels.iter_mut().for_each(|t| t[3] = placement.model_length(t[3]));
+        self.footprint.1 = placement.model_length(self.footprint.1);
+        self
+    }
+
     /// An empty (all background) G-buffer.
     pub fn new(width: u32, height: u32, footprint: (f32, f32)) -> Self {
         let n = (width * height) as usize;

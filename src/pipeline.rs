@@ -8,7 +8,7 @@ use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
-use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Subdivide};
+use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Placement, Subdivide};
 use crate::shading::{env_from_world, GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
@@ -257,6 +257,7 @@ struct Analysed {
     desc: Descriptor,
     curv: wgpu::Buffer,
     camera: Camera,
+    placement: Placement,
 }
 
 impl ViewSpec {
@@ -369,6 +370,8 @@ impl ViewSpec {
             Input::MeshData(m) => (Mesh::clone(m), Some(m.clone())),
             _ => (default_model()?, None),
         };
+        // Subdivision, normals and framing all work on the moved mesh.
+        let (mesh, placement) = mesh.placed();
         let mesh = match self.normals {
             // Face normals ask for the facets: nothing to smooth.
             NormalMode::Flat => mesh,
@@ -379,6 +382,7 @@ impl ViewSpec {
         Ok(PreparedMesh {
             points: mesh.referenced_positions(),
             mesh: engine.upload_mesh(&mesh, self.normals, color)?,
+            placement,
             source,
         })
     }
@@ -427,26 +431,27 @@ impl ViewSpec {
         self.lines.draw || self.lines.svg.is_some() || extension(output) == "svg"
     }
 
-    /// The G-buffer at `scale` times the output size, on both sides, and its camera.
+    /// The G-buffer at `scale` times the output size, on both sides, its camera and how the
+    /// model was moved for it (lengths in the G-buffer are in moved units).
     fn gbuffer(
         &self,
         engine: &Engine,
         subject: &Subject,
         scale: u32,
-    ) -> Result<(Camera, GpuGBuffer, GBuffer)> {
+    ) -> Result<(Camera, GpuGBuffer, GBuffer, Placement)> {
         let (w, h) = (self.size.0 * scale, self.size.1 * scale);
         let t = std::time::Instant::now();
         let out = match subject {
             Subject::Mesh(prepared) => {
-                let camera = self.camera.frame(&prepared.points, w, h)?;
+                let camera = self.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?;
                 let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
                 let gb = gpu_gb.download(&engine.gpu)?;
-                (camera, gpu_gb, gb)
+                (camera, gpu_gb, gb, prepared.placement)
             }
             Subject::Image(image) => {
                 engine.check_size(w, h)?;
                 let gb = image.gbuffer(scale);
-                (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb)
+                (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb, Placement::IDENTITY)
             }
         };
         log::info!("gbuffer {w}x{h}: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
@@ -455,7 +460,7 @@ impl ViewSpec {
 
     /// G-buffer and descriptor at `scale` times the output size.
     fn analyse(&self, engine: &Engine, subject: &Subject, scale: u32) -> Result<Analysed> {
-        let (camera, gpu_gb, gb) = self.gbuffer(engine, subject, scale)?;
+        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale)?;
         let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
@@ -469,7 +474,7 @@ impl ViewSpec {
             }
         };
         log::info!("analysis ({:?}): {:.1} ms", self.device.resolve(engine), t.elapsed().as_secs_f64() * 1e3);
-        Ok(Analysed { gpu_gb, gb, desc, curv, camera })
+        Ok(Analysed { gpu_gb, gb, desc, curv, camera, placement })
     }
 }
 
@@ -534,7 +539,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let mut frame = Frame::new(picture, lines);
     if extras.descriptor {
         let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
-        frame.descriptor = Some((a.gb, a.desc));
+        frame.descriptor = Some((a.gb.in_model_units(&a.placement), a.desc));
     }
     Ok(frame)
 }
@@ -709,7 +714,7 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
-    let (_, _, gb) = v.gbuffer(engine, &subject, v.supersample)?;
+    let (_, _, gb, _) = v.gbuffer(engine, &subject, v.supersample)?;
     let lines = v.find_lines(&gb);
     let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
     Ok(Frame::new(stroke::draw_over(&canvas, &lines, &v.lines.style), lines))

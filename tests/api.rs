@@ -105,3 +105,67 @@ fn bad_arrays_are_clear_errors() {
     let e = NormalImage::from_normals(1, 1, vec![Some(-Vec3::Z)]).unwrap_err().to_string();
     assert!(e.contains("face the camera"), "{e}");
 }
+
+/// `mesh` with every point taken to `p * scale + offset` (in f64, then rounded to f32).
+fn moved(mesh: &Mesh, scale: f64, offset: f64) -> Mesh {
+    let at = |p: Vec3| (p.as_dvec3() * scale + offset).as_vec3();
+    Mesh { positions: mesh.positions.iter().map(|p| at(*p)).collect(), ..mesh.clone() }
+}
+
+/// Pixels (of 0..=255 per channel) that differ by more than two levels.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels().zip(b.pixels()).filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2)).count()
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_model_frames_alike_at_any_scale_and_place() {
+    let bunny = Mesh::load(&common::data("bunny.obj")).unwrap();
+    let cube = Mesh::load(&hard("cube_welded.obj")).unwrap();
+    let s = small();
+    let extras = Extras { descriptor: true, ..Default::default() };
+    for e in common::engines() {
+        let frame = |mesh: Mesh, s: &Settings| {
+            let view = s.view(&Input::MeshData(Arc::new(mesh)), None, None).unwrap();
+            pipeline::curvature_frame(e, &s.curvature_job(view), extras).unwrap()
+        };
+        // f32 keeps a model's relative precision at any scale; far out, only points on its
+        // coarser grid are kept (the cube's corners at 2^30 ± 2^10 are).
+        let far_out = 2f64.powi(30);
+        for (mesh, scale, offset) in
+            [(&bunny, 1e20, 0.0), (&bunny, 1e-10, 0.0), (&bunny, 1e-30, 3e-30), (&cube, 1024.0, far_out)]
+        {
+            let unit = frame(mesh.clone(), &s);
+            let far = frame(moved(mesh, scale, offset), &s);
+            let covered = unit.picture.pixels().filter(|p| p[3] > 0).count();
+            assert!(covered > 96 * 72 / 8, "the model is there");
+            let bad = differing(&unit.picture, &far.picture);
+            assert!(
+                bad * 200 < covered,
+                "{}: x{scale} +{offset}: {bad} of {covered} pixels differ",
+                common::name(e)
+            );
+            // Depths come back in the model's units.
+            let ((g1, _), (g2, _)) = (unit.descriptor.unwrap(), far.descriptor.unwrap());
+            let centre = (36 * 96 + 48) as usize;
+            let ratio = g2.texels[centre][3] as f64 / g1.texels[centre][3] as f64 / scale;
+            assert!(
+                (ratio - 1.0).abs() < 1e-3,
+                "x{scale}: depth {} for {}",
+                g2.texels[centre][3],
+                g1.texels[centre][3]
+            );
+        }
+        // An explicit eye and target move with the model.
+        let mut looking = s.clone();
+        (looking.camera.eye, looking.camera.target, looking.camera.up) =
+            (Some(Vec3::new(0.3, 0.2, 0.5)), Some(Vec3::new(0.0, 0.1, 0.0)), Some(Vec3::Y));
+        let unit = frame(bunny.clone(), &looking);
+        let mut far_look = looking.clone();
+        far_look.camera.eye = far_look.camera.eye.map(|p| p * 1e-12);
+        far_look.camera.target = far_look.camera.target.map(|p| p * 1e-12);
+        let far = frame(moved(&bunny, 1e-12, 0.0), &far_look);
+        let covered = unit.picture.pixels().filter(|p| p[3] > 0).count();
+        assert!(covered > 100 && differing(&unit.picture, &far.picture) * 200 < covered);
+    }
+}

@@ -347,3 +347,24 @@ fn a_dwa_exr_declaring_a_huge_section_is_refused_not_aborted() {
         "more than its block holds",
     );
 }
+
+#[test]
+fn bad_depth_values_are_blamed_on_the_depth_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let normals = data_arg("normalmaps/check_normal_sphere.exr");
+    let depth = |name: &str, value: f32| {
+        let n = 512 * 512;
+        let mut values = vec![value; n];
+        values[n - 1] = if value.is_nan() { value } else { 0.0 };
+        let path = dir.path().join(name);
+        let bytes = lightwarp::export::encode_exr(&path, 512, 512, vec![("Z", values)]).unwrap();
+        write(dir.path(), name, &bytes)
+    };
+    let (nan, negative) = (depth("nan.exr", f32::NAN), depth("negative.exr", -1.0));
+    let args =
+        |d: &str| ["curvature", "--normals", &normals, "--depth", d, "-o", "never.png"].map(String::from);
+    let run = |d: &str, says: &str| refused(&args(d).each_ref().map(String::as_str), &[], says);
+    run(&nan, "nan.exr: the depth image holds NaN at pixel (0, 0)");
+    run(&negative, "negative.exr: no depth is positive inside the mask");
+    assert!(!dir.path().join("never.png").exists() && !Path::new("never.png").exists());
+}

@@ -24,11 +24,9 @@ fn main() -> ExitCode {
         Ok(p) => p,
         Err(e) => return usage_error(e),
     };
-    // Ctrl-C: no partial output (outputs only ever appear by rename), no stray temporary file.
-    let _ = ctrlc::set_handler(|| {
-        lightwarp::export::remove_pending();
-        std::process::exit(130);
-    });
+    // Ctrl-C, SIGTERM, SIGHUP: outputs only ever appear by rename, and the stop waits for a
+    // commit in progress, so nothing is partial and no temporary file stays.
+    let _ = ctrlc::set_handler(|| lightwarp::export::stop(130));
     // RUST_LOG picks what is logged; by default only lightwarp's own warnings (-v: info),
     // not what drivers say through wgpu (a GL-only machine's Vulkan loader complains that
     // it found no driver on every run).

@@ -2,6 +2,7 @@
 //! perspective or orthographic projection. View space is right-handed, y up, looking down -z.
 
 use crate::error::{Error, Result};
+use crate::scene::Placement;
 use glam::camera::rh::{proj::directx, view::look_at_mat4};
 use glam::{Mat4, Vec3};
 
@@ -159,6 +160,15 @@ impl CameraSpec {
             }
         };
         Ok(Camera { view, projection, near, far, width, height })
+    }
+
+    /// The same camera for a mesh moved by `placement`: an explicit eye and target, and an
+    /// orthographic height, move with the model.
+    pub fn placed(&self, placement: &Placement) -> CameraSpec {
+        let look_at =
+            self.look_at.map(|(eye, target, up)| (placement.point(eye), placement.point(target), up));
+        let ortho = self.ortho.map(|h| h.map(|h| placement.length(h)));
+        CameraSpec { look_at, ortho, ..self.clone() }
     }
 
     /// Distance from `target` at which every point fits the perspective frame.

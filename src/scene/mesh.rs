@@ -8,7 +8,7 @@
 //! normals jump recorded as creases.
 
 use crate::error::{Error, Result};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -116,7 +116,8 @@ fn usable_normal(n: Vec3) -> bool {
 fn weld_map(positions: &[Vec3]) -> Vec<u32> {
     let (lo, hi) =
         positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
-    let tol = WELD_TOLERANCE * (hi - lo).length();
+    // In f64: the diagonal of a model 1e20 units wide overflows f32's squares.
+    let tol = WELD_TOLERANCE * (hi.as_dvec3() - lo.as_dvec3()).length() as f32;
     if tol.is_nan() || tol <= 0.0 {
         return (0..positions.len() as u32).collect();
     }
@@ -273,6 +274,58 @@ impl Mesh {
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.faces.len()
+    }
+
+    /// The mesh moved by [`Placement::of`] its used points, and the placement.
+    pub fn placed(&self) -> (Mesh, Placement) {
+        let placement = Placement::of(&self.referenced_positions());
+        let positions = self.positions.iter().map(|p| placement.point(*p)).collect();
+        (Mesh { positions, ..self.clone() }, placement)
+    }
+}
+
+/// How a mesh is moved before it is framed: recentred on its bounding box and scaled by a
+/// power of two to a size between 1/2 and 1, in f64. In f32 the squares and cross products
+/// of a model 1e20 units wide overflow, one 1e-10 wide underflows the camera's tests, and one
+/// far from the origin loses its depth range; moved, every model frames like one of unit size.
+/// A power of two keeps lengths exact when they are scaled back.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// The model point that goes to the origin.
+    pub center: DVec3,
+    /// Model lengths are divided by 2^exponent.
+    pub exponent: i32,
+}
+
+impl Placement {
+    /// No move at all.
+    pub const IDENTITY: Placement = Placement { center: DVec3::ZERO, exponent: 0 };
+
+    /// The placement that brings `points` to the origin at a size near 1.
+    pub fn of(points: &[Vec3]) -> Placement {
+        let (lo, hi) = points.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.as_dvec3()), b.max(p.as_dvec3()))
+        });
+        let size = (hi - lo).max_element();
+        if !(size.is_finite() && size > 0.0) {
+            return Placement { center: if lo.is_finite() { lo } else { DVec3::ZERO }, exponent: 0 };
+        }
+        Placement { center: (lo + hi) * 0.5, exponent: size.log2().ceil() as i32 }
+    }
+
+    /// A model point, moved.
+    pub fn point(&self, p: Vec3) -> Vec3 {
+        ((p.as_dvec3() - self.center) * 2f64.powi(-self.exponent)).as_vec3()
+    }
+
+    /// A model length, moved.
+    pub fn length(&self, l: f32) -> f32 {
+        (l as f64 * 2f64.powi(-self.exponent)) as f32
+    }
+
+    /// A moved length in model units again.
+    pub fn model_length(&self, l: f32) -> f32 {
+        (l as f64 * 2f64.powi(self.exponent)) as f32
     }
 }
 

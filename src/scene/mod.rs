@@ -9,6 +9,6 @@ pub mod procedural;
 pub mod subdivide;
 
 pub use camera::{Camera, CameraSpec, Projection, UpAxis};
-pub use mesh::Mesh;
+pub use mesh::{Mesh, Placement};
 pub use normals::NormalMode;
 pub use subdivide::Subdivide;

@@ -176,12 +176,16 @@ impl NormalImage {
             .par_iter()
             .enumerate()
             .map(|(i, n)| {
-                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0 && d[i].is_finite());
+                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
                 // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
                 on.then(|| n.try_normalize()).flatten()
             })
             .collect::<Vec<_>>();
         if normals.iter().all(Option::is_none) {
+            if let (Some(d), true) = (&spec.depth, mask.iter().any(|&m| m)) {
+                let why = format!("no depth is positive inside the mask (from {mask_source}); depth 0 or less is background");
+                return Err(Error::input(d, why));
+            }
             return Err(Error::input(path, format!("no pixel is surface (mask from {mask_source})")));
         }
         let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
@@ -477,5 +481,14 @@ fn read_depth(path: &Path, w: u32, h: u32) -> Result<Vec<f32>> {
         .find_map(|name| list.iter().find(|c| c.name.to_string().eq_ignore_ascii_case(name)))
         .or(list.first())
         .ok_or_else(|| bad("the depth image has no channels".into()))?;
-    Ok(pick.sample_data.values_as_f32().collect())
+    let depth: Vec<f32> = pick.sample_data.values_as_f32().collect();
+    match depth.iter().position(|d| !d.is_finite()) {
+        Some(i) => Err(bad(format!(
+            "the depth image holds {} at pixel ({}, {})",
+            depth[i],
+            i as u32 % w,
+            i as u32 / w
+        ))),
+        None => Ok(depth),
+    }
 }

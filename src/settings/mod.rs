@@ -129,7 +129,7 @@ settings! {
         distance: f32 = 1.0, 0.001 ..= 1e6; "distance", "Distance, as a factor of the distance that fits the model";
         fov: f32 = 30.0, 0.5 ..= 170; "fov", "Vertical field of view, degrees";
         ortho: bool = false; "ortho", "Orthographic projection";
-        ortho_height: Option<f32> = None, 1e-9 ..= 1e9; "ortho-height", "World units spanning the image height (implies --ortho)";
+        ortho_height: Option<f32> = None, 1e-30 ..= 1e30; "ortho-height", "World units spanning the image height (implies --ortho)";
         up_axis: UpAxis = UpAxis::Y; "up-axis", "The model's up axis: y or z";
         eye: Option<Vec3> = None; "eye", "Explicit eye position X,Y,Z (with --target and --up)";
         target: Option<Vec3> = None; "target", "Explicit target X,Y,Z (needs --eye)";
