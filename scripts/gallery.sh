@@ -19,9 +19,17 @@ lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimu
 lw curvature --normals tests/data/normalmaps/check_normal_sphere.exr -o "$out/normals-sphere.png" --supersample 1 --background white
 lw curvature --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile.png" --supersample 1
 lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-render.png" --supersample 1 --env tests/data/courtyard_small.hdr --material glossy --compare
-for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
+for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done
+# Curvature quantities with their legends; hatching; directions with strokes over them.
+for q in mean gaussian max min shape-index curvedness directions; do
+  lw curvature -o "$out/quantity-$q.png" --size 400x300 --quantity "$q" --legend --background white
+done
+lw curvature --map blue-orange --quantity shape-index --legend -o "$out/quantity-shape-index-blue-orange.png" --size 400x300 --background white
+lw curvature --style hatch -o "$out/hatch-bunny.png" --size 480x360
+lw curvature tests/data/fandisk.obj --style hatch -o "$out/hatch-fandisk.png" --size 480x360 --azimuth 40 --elevation 25
+lw curvature --quantity directions --hatch u --hatch-spacing 8 -o "$out/directions-strokes.png" --size 480x360 --background white
 # Hard surfaces as exporters split them: a flat-shaded L bracket (PLY, one normal per face)
 # in every preset, and a glTF box with its node transform.
 for style in cartoon exaggerated glossy diffuse curvature ink chrome; do

@@ -72,9 +72,10 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let times = timing.read(&engine.gpu)?;
             let (t_shading, t_contrast) = time_shading(engine, &gb, &desc.curv, &env, &camera)?;
             let t = Instant::now();
-            let _ = desc.download(&engine.gpu)?;
+            let cpu_desc = desc.download(&engine.gpu)?;
             let t_readback = t.elapsed();
             let cpu_gb = gb.download(&engine.gpu)?;
+            let view_times = view_stages(&cpu_desc, &cpu_gb);
             let cpu_times = cpu_stages(&cpu_gb, &params);
             let style_times = stylize_stages(engine, &cpu_gb)?;
             let input_times = input_stages(&cpu_gb, &mesh)?;
@@ -89,7 +90,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
-            for (name, d) in style_times.into_iter().chain(input_times) {
+            for (name, d) in style_times.into_iter().chain(input_times).chain(view_times) {
                 rows.add(name, d, None);
             }
             for (name, d) in cpu_times {
@@ -160,6 +161,36 @@ fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static 
         ("cpu lines.extract", t_extract),
         ("cpu lines.stroke (tiny-skia)", t_stroke),
     ])
+}
+
+/// The curvature view of each quantity (colours only: the analysis is timed above), and
+/// principal-direction hatching (seeding, tracing and stroking).
+fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static str, Duration)> {
+    use crate::view::{curvature, hatch, Hatch, Quantity};
+    let quantities: [(&'static str, Quantity); 7] = [
+        ("cpu view.curvature mean", Quantity::Mean),
+        ("cpu view.curvature gaussian", Quantity::Gaussian),
+        ("cpu view.curvature max", Quantity::Max),
+        ("cpu view.curvature shape-index", Quantity::ShapeIndex),
+        ("cpu view.curvature curvedness", Quantity::Curvedness),
+        ("cpu view.curvature directions", Quantity::Directions),
+        ("cpu view.curvature none", Quantity::None),
+    ];
+    let mut rows: Vec<(&'static str, Duration)> = quantities
+        .into_iter()
+        .map(|(name, quantity)| {
+            let style = curvature::CurvatureStyle { quantity, lines: false, ..Default::default() };
+            let t = Instant::now();
+            let _ = curvature::render(desc, gb, &style, 1);
+            (name, t.elapsed())
+        })
+        .collect();
+    let t = Instant::now();
+    let params = hatch::HatchParams { which: Hatch::U, spacing: 6.0, range: 8.0 };
+    let strokes = hatch::trace(desc, gb, &params, 1);
+    let _ = hatch::paint(&image::RgbaImage::new(gb.width, gb.height), &strokes);
+    rows.push(("cpu view.hatch u (seed, trace, stroke)", t.elapsed()));
+    rows
 }
 
 /// The inputs: a 16-bit PNG normal image of the frame (decode, mask and green guesses, and

@@ -13,7 +13,7 @@ use crate::shading::{env_from_world, GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
 use crate::stylize::quantize::QuantizeParams;
-use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Tonemap};
+use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Decor, Tonemap};
 use crate::{export, GBuffer};
 use glam::Vec3;
 use image::RgbaImage;
@@ -411,17 +411,21 @@ impl ViewSpec {
         output: &'a Path,
         picture: RgbaImage,
         lines: &[Polyline],
+        decor: &Decor,
     ) -> Result<Vec<(&'a Path, Vec<u8>)>> {
         let (w, h) = picture.dimensions();
         let mut files = Vec::new();
         if extension(output) == "svg" {
             let png = export::encode_png(output, &picture)?;
-            files.push((output, svg::document(lines, &self.lines.style, w, h, Some(&png)).into_bytes()));
+            let doc = svg::document(lines, &self.lines.style, w, h, Some(&png), &decor.svg());
+            files.push((output, doc.into_bytes()));
         } else {
-            files.push((output, export::encode_png(output, &self.overlay(picture, lines))?));
+            let picture = decor.over(self.overlay(decor.under(picture), lines));
+            files.push((output, export::encode_png(output, &picture)?));
         }
         if let Some(path) = &self.lines.svg {
-            files.push((path.as_path(), svg::document(lines, &self.lines.style, w, h, None).into_bytes()));
+            files
+                .push((path.as_path(), svg::document(lines, &self.lines.style, w, h, None, "").into_bytes()));
         }
         Ok(files)
     }
@@ -494,6 +498,8 @@ pub struct Frame {
     /// Silhouette and crease polylines in output pixels (when the view draws them or
     /// [`Extras::lines`] asks).
     pub lines: Vec<Polyline>,
+    /// Hatching and legend, in output pixels ([`Frame::finished`] draws them).
+    pub decor: Decor,
     /// Warnings for the user (clamped environment texels).
     pub warnings: Vec<String>,
 }
@@ -511,13 +517,21 @@ pub struct Extras {
 
 impl Frame {
     fn new(picture: RgbaImage, lines: Vec<Polyline>) -> Frame {
-        Frame { picture, unwarped: None, radiance: None, descriptor: None, lines, warnings: vec![] }
+        Frame {
+            picture,
+            unwarped: None,
+            radiance: None,
+            descriptor: None,
+            lines,
+            decor: Decor::default(),
+            warnings: vec![],
+        }
     }
 
     /// The picture as `render` and `curvature` write it: lines stroked in when the view
     /// asks, unwarped | warped side by side for `compare`.
     pub fn finished(&self, view: &ViewSpec) -> RgbaImage {
-        let picture = view.overlay(self.picture.clone(), &self.lines);
+        let picture = self.decor.over(view.overlay(self.decor.under(self.picture.clone()), &self.lines));
         match &self.unwarped {
             Some(u) => shaded::side_by_side(&view.overlay(u.clone(), &self.lines), &picture),
             None => picture,
@@ -537,6 +551,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
     let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb) } else { vec![] };
     let mut frame = Frame::new(picture, lines);
+    frame.decor = curvature::decor(&a.desc, &a.gb, &style, k);
     if extras.descriptor {
         let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
         frame.descriptor = Some((a.gb.in_model_units(&a.placement), a.desc));
@@ -552,7 +567,7 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option
     v.check_params(engine)?;
     let extras = Extras { lines: v.wants_lines(output), descriptor: raw.is_some(), ..Default::default() };
     let frame = curvature_frame(engine, job, extras)?;
-    let mut files = v.picture_files(output, frame.picture, &frame.lines)?;
+    let mut files = v.picture_files(output, frame.picture, &frame.lines, &frame.decor)?;
     if let (Some(raw), Some((gb, desc))) = (raw, &frame.descriptor) {
         files.push((raw, export::encode_raw(raw, gb, desc)?));
     }
@@ -677,7 +692,7 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
             vec![(output, export::encode_exr(output, w, h, channels)?)]
         }
         _ if job.compare => vec![(output, export::encode_png(output, &frame.finished(v))?)],
-        _ => v.picture_files(output, frame.picture.clone(), &frame.lines)?,
+        _ => v.picture_files(output, frame.picture.clone(), &frame.lines, &frame.decor)?,
     };
     export::write_files(&files)?;
     Ok(frame.warnings)
@@ -728,7 +743,7 @@ pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
     let frame = lines_frame(engine, v)?;
     let (w, h) = v.size;
     let files = if extension(output) == "svg" {
-        vec![(output, svg::document(&frame.lines, &v.lines.style, w, h, None).into_bytes())]
+        vec![(output, svg::document(&frame.lines, &v.lines.style, w, h, None, "").into_bytes())]
     } else {
         vec![(output, export::encode_png(output, &frame.picture)?)]
     };

@@ -19,6 +19,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("curvature", include_str!("../styles/curvature.toml")),
     ("ink", include_str!("../styles/ink.toml")),
     ("chrome", include_str!("../styles/chrome.toml")),
+    ("hatch", include_str!("../styles/hatch.toml")),
 ];
 
 /// A loaded preset.

@@ -123,7 +123,7 @@ fn svg_parses_and_rasterizes_like_the_strokes() {
         let (gb, _) = cube_view(e, 128);
         let found = lines::extract(&gb, &LineParams::default());
         let style = LineStyle::default();
-        let doc = svg::document(&found, &style, 128, 128, None);
+        let doc = svg::document(&found, &style, 128, 128, None, "");
         let tree = resvg::usvg::Tree::from_str(&doc, &Default::default()).expect("the SVG parses");
         let mut paths = 0;
         count_paths(tree.root(), &mut paths);
@@ -208,7 +208,7 @@ fn taper_thins_far_lines_and_keeps_near_ones() {
             "{}: the nearest lines thinned",
             name(e)
         );
-        let svg = svg::document(&found, &tapered, 256, 256, None);
+        let svg = svg::document(&found, &tapered, 256, 256, None, "");
         assert!(
             resvg::usvg::Tree::from_str(&svg, &Default::default()).is_ok() && svg.contains("stroke-width=\"")
         );

@@ -75,59 +75,33 @@ pub fn segment_widths(lines: &[Polyline], style: &LineStyle) -> Option<Vec<Vec<f
 
 /// A tiny-skia path of one polyline.
 pub fn path(line: &Polyline) -> Option<tiny_skia::Path> {
+    path_of(&line.points, line.closed)
+}
+
+/// The tiny-skia path through `points`, closed if asked.
+pub fn path_of(points: &[glam::Vec2], closed: bool) -> Option<tiny_skia::Path> {
     let mut pb = PathBuilder::new();
-    let (first, rest) = line.points.split_first()?;
+    let (first, rest) = points.split_first()?;
     pb.move_to(first.x, first.y);
     for p in rest {
         pb.line_to(p.x, p.y);
     }
-    if line.closed {
+    if closed {
         pb.close();
     }
     pb.finish()
 }
 
-/// Draws `lines` over `img` (straight-alpha sRGB) and returns the result.
-pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> RgbaImage {
+/// `draw` on a tiny-skia pixmap holding `img` (straight-alpha sRGB; tiny-skia works
+/// premultiplied), and the result.
+pub fn on_pixmap(img: &RgbaImage, draw: impl FnOnce(&mut Pixmap)) -> RgbaImage {
     let (w, h) = img.dimensions();
     let Some(mut pixmap) = Pixmap::new(w, h) else { return img.clone() };
-    // tiny-skia works in premultiplied RGBA.
     for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(img.pixels()) {
         let a = src.0[3] as u32;
         dst.copy_from_slice(&[premul(src.0[0], a), premul(src.0[1], a), premul(src.0[2], a), a as u8]);
     }
-    let mut paint = Paint { anti_alias: true, ..Default::default() };
-    let [r, g, b] = style.color;
-    paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
-    let stroke =
-        |width| Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Default::default() };
-    let widths = segment_widths(lines, style);
-    for (k, line) in lines.iter().enumerate() {
-        match &widths {
-            // Tapered: every segment on its own; round caps hide the joins.
-            Some(widths) => {
-                let n = line.points.len();
-                for (i, w) in widths[k].iter().enumerate() {
-                    let (a, b) = (line.points[i], line.points[(i + 1) % n]);
-                    let seg = Polyline { points: vec![a, b], depth: vec![], closed: false, kind: line.kind };
-                    if let Some(p) = path(&seg) {
-                        pixmap.stroke_path(&p, &paint, &stroke(*w), Transform::identity(), None);
-                    }
-                }
-            }
-            None => {
-                if let Some(p) = path(line) {
-                    pixmap.stroke_path(
-                        &p,
-                        &paint,
-                        &stroke(style.width_of(line.kind)),
-                        Transform::identity(),
-                        None,
-                    );
-                }
-            }
-        }
-    }
+    draw(&mut pixmap);
     let mut out = RgbaImage::new(w, h);
     for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
         let a = src[3] as u32;
@@ -135,6 +109,41 @@ pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> Rgba
         dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
     }
     out
+}
+
+/// A round-capped, round-joined stroke of `width`.
+pub fn round_stroke(width: f32) -> Stroke {
+    Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Default::default() }
+}
+
+/// Draws `lines` over `img` (straight-alpha sRGB) and returns the result.
+pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> RgbaImage {
+    let mut paint = Paint { anti_alias: true, ..Default::default() };
+    let [r, g, b] = style.color;
+    paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
+    let widths = segment_widths(lines, style);
+    on_pixmap(img, |pixmap| {
+        for (k, line) in lines.iter().enumerate() {
+            match &widths {
+                // Tapered: every segment on its own; round caps hide the joins.
+                Some(widths) => {
+                    let n = line.points.len();
+                    for (i, w) in widths[k].iter().enumerate() {
+                        let seg = [line.points[i], line.points[(i + 1) % n]];
+                        if let Some(p) = path_of(&seg, false) {
+                            pixmap.stroke_path(&p, &paint, &round_stroke(*w), Transform::identity(), None);
+                        }
+                    }
+                }
+                None => {
+                    if let Some(p) = path(line) {
+                        let stroke = round_stroke(style.width_of(line.kind));
+                        pixmap.stroke_path(&p, &paint, &stroke, Transform::identity(), None);
+                    }
+                }
+            }
+        }
+    })
 }
 
 fn premul(c: u8, a: u32) -> u8 {

@@ -7,13 +7,15 @@ use base64::Engine as _;
 use std::fmt::Write as _;
 
 /// The SVG document for `lines` on a `width` x `height` canvas, with an optional PNG
-/// background embedded as a data URI.
+/// background embedded as a data URI, and `more` (SVG elements: hatching, a legend) between
+/// the background and the lines.
 pub fn document(
     lines: &[Polyline],
     style: &LineStyle,
     width: u32,
     height: u32,
     background_png: Option<&[u8]>,
+    more: &str,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -28,6 +30,7 @@ pub fn document(
             r#"  <image id="background" x="0" y="0" width="{width}" height="{height}" xlink:href="data:image/png;base64,{data}"/>"#
         );
     }
+    s.push_str(more);
     let [r, g, b] = style.color;
     let widths = super::stroke::segment_widths(lines, style);
     for kind in [LineKind::Silhouette, LineKind::Crease] {
@@ -68,11 +71,16 @@ pub fn document(
 
 /// `M x y L x y … [Z]` with 2 decimals.
 pub fn path_data(line: &Polyline) -> String {
+    points_data(&line.points, line.closed)
+}
+
+/// Path data through `points`, closed with `Z` if asked.
+pub fn points_data(points: &[glam::Vec2], closed: bool) -> String {
     let mut d = String::new();
-    for (i, p) in line.points.iter().enumerate() {
+    for (i, p) in points.iter().enumerate() {
         let _ = write!(d, "{}{:.2} {:.2} ", if i == 0 { "M" } else { "L" }, p.x, p.y);
     }
-    if line.closed {
+    if closed {
         d.push('Z');
     }
     d.trim_end().to_string()

@@ -13,7 +13,7 @@
 
 mod values;
 
-pub use values::{MaterialName, Rgb8, Sharpness, Size, Value};
+pub use values::{MapChoice, MaterialName, Rgb8, Sharpness, Size, Value};
 
 use crate::analysis::{AnalysisParams, Importance};
 use crate::lines::{LineParams, LineStyle};
@@ -22,7 +22,7 @@ use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use crate::shading::Material;
 use crate::stylize::quantize::{Bilateral, QuantizeParams};
-use crate::view::{Background, CurvatureStyle, Tonemap};
+use crate::view::{Background, CurvatureStyle, Hatch, Quantity, Tonemap};
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use std::path::PathBuf;
@@ -189,7 +189,12 @@ settings! {
     }
     /// The curvature illustration.
     curvature: CurvatureSettings {
-        range: f32 = 8.0, 1e-6 ..= 1e6; "range", "|H| (per image height) at about three quarters of the colour scale";
+        quantity: Quantity = Quantity::Mean; "quantity", "What the colours show: mean, gaussian, max, min, shape-index, curvedness, directions, or none (paper white)";
+        map: MapChoice = MapChoice::Auto; "map", "Colour map: auto (by quantity), warm-cold, blue-orange, purple-green (diverging), ember, grey (sequential), hue, hue-dark (cyclic)";
+        range: f32 = 8.0, 1e-6 ..= 1e6; "range", "Curvature (per image height) at about three quarters of the colour scale (K: its square; S: not used)";
+        legend: bool = false; "legend", "Draw a colour bar with ticks and units";
+        hatch: Hatch = Hatch::None; "hatch", "Hatching along principal directions: none, u (across the largest curvature), v (the other) or both";
+        hatch_spacing: f32 = 6.0, 2 ..= 200; "hatch-spacing", "Distance between hatching strokes, output pixels";
         no_lines: bool = false; "no-lines", "No black silhouettes and creases";
     }
 }
@@ -413,10 +418,21 @@ impl Settings {
 
     /// A curvature illustration of `view`.
     pub fn curvature_job(&self, view: ViewSpec) -> CurvatureJob {
+        CurvatureJob { style: self.curvature_style(view.background), view }
+    }
+
+    /// The curvature view's style on `background`.
+    pub fn curvature_style(&self, background: Background) -> CurvatureStyle {
         let c = &self.curvature;
-        CurvatureJob {
-            style: CurvatureStyle { range: c.range, background: view.background, lines: !c.no_lines },
-            view,
+        CurvatureStyle {
+            quantity: c.quantity,
+            map: c.map.colormap(),
+            range: c.range,
+            background,
+            lines: !c.no_lines,
+            legend: c.legend,
+            hatch: c.hatch,
+            hatch_spacing: c.hatch_spacing,
         }
     }
 }

@@ -6,7 +6,7 @@ use crate::pipeline::{AnalysisDevice, EnvSource};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{Subdivide, UpAxis};
 use crate::shading::brdf::MATERIALS;
-use crate::view::{Background, Tonemap};
+use crate::view::{Background, Colormap, Hatch, Quantity, Tonemap};
 use glam::{Vec2, Vec3};
 use std::path::PathBuf;
 
@@ -323,3 +323,48 @@ choices!(NormalEncoding, "auto, linear, srgb or signed",
     NormalEncoding::Srgb => "srgb", NormalEncoding::Signed => "signed");
 choices!(GreenAxis, "auto, up (OpenGL) or down (DirectX)",
     GreenAxis::Auto => "auto", GreenAxis::Up => "up" | "opengl", GreenAxis::Down => "down" | "directx");
+
+choices!(Quantity, "mean, gaussian, max, min, shape-index, curvedness, directions or none",
+    Quantity::Mean => "mean" | "h", Quantity::Gaussian => "gaussian" | "k", Quantity::Max => "max",
+    Quantity::Min => "min", Quantity::ShapeIndex => "shape-index", Quantity::Curvedness => "curvedness",
+    Quantity::Directions => "directions", Quantity::None => "none");
+choices!(Hatch, "none, u, v or both",
+    Hatch::None => "none", Hatch::U => "u", Hatch::V => "v", Hatch::Both => "both");
+
+/// A colour map by name, or `auto`: the first map of the kind the quantity needs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum MapChoice {
+    /// By quantity.
+    #[default]
+    Auto,
+    /// One of [`crate::view::colormap::MAPS`].
+    Named(Colormap),
+}
+
+impl MapChoice {
+    /// The chosen map, `None` for auto.
+    pub fn colormap(self) -> Option<Colormap> {
+        match self {
+            MapChoice::Auto => None,
+            MapChoice::Named(m) => Some(m),
+        }
+    }
+}
+
+impl Value for MapChoice {
+    const EXPECTS: &'static str = "auto, warm-cold, blue-orange, purple-green, ember, grey, hue or hue-dark";
+    fn parse(text: &str) -> Result<Self, String> {
+        match text.trim().to_ascii_lowercase().as_str() {
+            "auto" => Ok(MapChoice::Auto),
+            name => Colormap::named(name)
+                .map(MapChoice::Named)
+                .ok_or_else(|| format!(": expected {}", Self::EXPECTS)),
+        }
+    }
+    fn to_toml(&self) -> Option<toml::Value> {
+        text_toml(match self {
+            MapChoice::Auto => "auto",
+            MapChoice::Named(m) => m.name,
+        })
+    }
+}

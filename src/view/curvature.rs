@@ -1,10 +1,14 @@
-//! The curvature view (Section 4.2, Figure 6): mean curvature H on a diverging map, warm
-//! for concave (H > 0), cold for convex (H < 0), neutral where flat; silhouettes and
-//! creases black by max(ws, wc).
+//! The curvature view (Section 4.2, Figure 6): a quantity of the descriptor (by default the
+//! mean curvature H: warm for concave, cold for convex, neutral where flat) on its colour
+//! map; silhouettes and creases black by max(ws, wc); optionally hatching along the
+//! principal directions and a legend.
 
 use crate::analysis::Descriptor;
-use crate::color::to_srgb8;
+use crate::color::to_srgb8_fast;
 use crate::gbuffer::GBuffer;
+use crate::view::colormap::{Colormap, Lut};
+use crate::view::hatch::{self, Hatch, HatchParams};
+use crate::view::{Decor, Legend, Quantity};
 use image::RgbaImage;
 
 /// What lies behind the object.
@@ -29,51 +33,88 @@ impl Background {
 /// Settings of the curvature view.
 #[derive(Clone, Copy, Debug)]
 pub struct CurvatureStyle {
-    /// |H| (per image height) that reaches about 76% of the colour scale (tanh(1)).
+    /// What the colours show.
+    pub quantity: Quantity,
+    /// The colour map; `None` takes the first of the kind the quantity needs.
+    pub map: Option<Colormap>,
+    /// Curvature (per image height) that reaches about 76% of the colour scale (tanh(1));
+    /// the Gaussian curvature is compared with its square ([`Quantity::position`]).
     pub range: f32,
     /// Background.
     pub background: Background,
     /// Draw silhouettes and creases in black.
     pub lines: bool,
+    /// Draw a colour bar.
+    pub legend: bool,
+    /// Principal-direction hatching.
+    pub hatch: Hatch,
+    /// Distance between hatching strokes, output pixels.
+    pub hatch_spacing: f32,
 }
 
 impl Default for CurvatureStyle {
     fn default() -> Self {
-        let c = crate::settings::CurvatureSettings::default();
-        CurvatureStyle { range: c.range, background: Background::Transparent, lines: !c.no_lines }
+        crate::settings::Settings::default().curvature_style(Background::Transparent)
     }
 }
 
-/// Diverging map stops in linear RGB, from convex (t = -1) to concave (t = +1): deep blue,
-/// light blue, neutral grey, orange, deep red.
-const STOPS: [[f32; 3]; 5] =
-    [[0.02, 0.08, 0.45], [0.30, 0.55, 0.90], [0.80, 0.80, 0.78], [0.95, 0.45, 0.10], [0.55, 0.04, 0.02]];
+impl CurvatureStyle {
+    /// The map in use.
+    pub fn colormap(&self) -> Colormap {
+        self.map.unwrap_or_else(|| Colormap::default_for(self.quantity.map_kind()))
+    }
+}
 
-/// Colour (linear RGB) for t in [-1, 1].
-pub fn diverging(t: f32) -> [f32; 3] {
-    let x = (t.clamp(-1.0, 1.0) + 1.0) * 0.5 * (STOPS.len() - 1) as f32;
-    let k = (x.floor() as usize).min(STOPS.len() - 2);
-    let f = x - k as f32;
-    std::array::from_fn(|c| STOPS[k][c] * (1.0 - f) + STOPS[k + 1][c] * f)
+/// Linear RGB of the surface at pixel `i`.
+fn surface(desc: &Descriptor, i: usize, style: &CurvatureStyle, lut: &Lut) -> [f32; 3] {
+    let q = style.quantity;
+    if q == Quantity::None {
+        return [1.0; 3];
+    }
+    // Fading goes to a grey of the map's own lightness, so a cyclic map stays isoluminant.
+    lut.get(q.position(q.value(desc, i), style.range), q.strength(desc, i, style.range))
 }
 
 /// Renders the curvature view. `supersample` is how many pixels of `desc` make one output
 /// pixel along each axis: lines are widened to match, so they keep their width on output.
 pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> RgbaImage {
+    use rayon::prelude::*;
     let ink = if style.lines { Some(ink(desc, supersample as i32 / 2)) } else { None };
+    let lut = Lut::new(&style.colormap());
     let mut img = RgbaImage::new(desc.width, desc.height);
-    for (i, px) in img.pixels_mut().enumerate() {
-        if !gb.covered(i) {
-            px.0 = style.background.rgba();
-            continue;
+    let row = desc.width as usize * 4;
+    img.par_chunks_mut(row).enumerate().for_each(|(y, pixels)| {
+        for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
+            let i = y * desc.width as usize + x;
+            let rgba = if !gb.covered(i) {
+                style.background.rgba()
+            } else {
+                let mut c = surface(desc, i, style, &lut);
+                if let Some(ink) = &ink {
+                    c = c.map(|v| v * (1.0 - ink[i]));
+                }
+                [to_srgb8_fast(c[0]), to_srgb8_fast(c[1]), to_srgb8_fast(c[2]), 255]
+            };
+            px.copy_from_slice(&rgba);
         }
-        let mut c = diverging((desc.mean(i) / style.range).tanh());
-        if let Some(ink) = &ink {
-            c = c.map(|v| v * (1.0 - ink[i]));
-        }
-        px.0 = [to_srgb8(c[0]), to_srgb8(c[1]), to_srgb8(c[2]), 255];
-    }
+    });
     img
+}
+
+/// The hatching and legend the style asks for, at the output size (`desc` is `supersample`
+/// times larger).
+pub fn decor(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> Decor {
+    let hatching = match style.hatch {
+        Hatch::None => vec![],
+        which => {
+            let params = HatchParams { which, spacing: style.hatch_spacing, range: style.range };
+            hatch::trace(desc, gb, &params, supersample)
+        }
+    };
+    let (w, h) = (desc.width / supersample, desc.height / supersample);
+    let legend = (style.legend && style.quantity != Quantity::None)
+        .then(|| Legend::layout(w, h, style.quantity, style.colormap(), style.range));
+    Decor { hatching, legend }
 }
 
 /// max(ws, wc), dilated by a square of `radius` pixels.

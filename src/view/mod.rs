@@ -1,11 +1,57 @@
 //! **view**: buffers turned into pictures: the curvature view of the descriptor, and the
 //! shaded view (tone mapping) of the radiance.
 
+pub mod colormap;
 pub mod curvature;
+pub mod hatch;
+pub mod legend;
+pub mod quantity;
 pub mod shaded;
 
+pub use colormap::Colormap;
 pub use curvature::{Background, CurvatureStyle};
+pub use hatch::{Hatch, HatchStroke};
+pub use legend::Legend;
+pub use quantity::Quantity;
 pub use shaded::Tonemap;
+
+/// What a view draws over its picture in output pixels, kept apart so that an SVG gets it
+/// as vectors: hatching strokes (under the lines) and a legend (over them).
+#[derive(Clone, Debug, Default)]
+pub struct Decor {
+    /// Principal-direction hatching.
+    pub hatching: Vec<HatchStroke>,
+    /// The colour bar.
+    pub legend: Option<Legend>,
+}
+
+impl Decor {
+    /// The picture with the hatching stroked in.
+    pub fn under(&self, img: RgbaImage) -> RgbaImage {
+        if self.hatching.is_empty() {
+            img
+        } else {
+            hatch::paint(&img, &self.hatching)
+        }
+    }
+
+    /// The picture with the legend painted on.
+    pub fn over(&self, mut img: RgbaImage) -> RgbaImage {
+        if let Some(l) = &self.legend {
+            l.paint(&mut img);
+        }
+        img
+    }
+
+    /// Both as SVG elements.
+    pub fn svg(&self) -> String {
+        let mut s = if self.hatching.is_empty() { String::new() } else { hatch::svg(&self.hatching) };
+        if let Some(l) = &self.legend {
+            s.push_str(&l.svg());
+        }
+        s
+    }
+}
 
 use image::RgbaImage;
 

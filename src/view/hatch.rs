@@ -1,0 +1,367 @@
+//! Principal-direction hatching: evenly spaced streamlines of the descriptor's principal
+//! directions (Jobard and Lefer 1997), as an illustrator draws cross-contours. `u` strokes
+//! follow the direction of the principal curvature of largest magnitude (around a
+//! cylinder), `v` strokes the other one (along it). Strokes stop at silhouettes, creases
+//! and the outline, and where the directions are undefined (flat or umbilic surface);
+//! their width follows the shading tone and the curvedness.
+//!
+//! Directions are axial (u and −u are one direction), so the field is interpolated in the
+//! doubled-angle form (cos 2θ, sin 2θ) and each step keeps the heading of the last.
+
+use crate::analysis::Descriptor;
+use crate::gbuffer::GBuffer;
+use crate::view::quantity::curvedness;
+use glam::Vec2;
+
+/// Which strokes to draw.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Hatch {
+    /// No hatching.
+    #[default]
+    None,
+    /// Along the direction of largest |κ| (around a cylinder).
+    U,
+    /// Along the other principal direction (along a cylinder).
+    V,
+    /// Both: cross-hatching.
+    Both,
+}
+
+/// One hatching stroke in output pixels (x right, y down).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HatchStroke {
+    /// Vertices.
+    pub points: Vec<Vec2>,
+    /// Stroke width, output pixels.
+    pub width: f32,
+}
+
+/// Hatching settings.
+#[derive(Clone, Copy, Debug)]
+pub struct HatchParams {
+    /// Which strokes.
+    pub which: Hatch,
+    /// Distance between neighbouring strokes, output pixels.
+    pub spacing: f32,
+    /// Curvature (per image height) at which strokes reach their full width.
+    pub range: f32,
+}
+
+/// The light of the tone that sets stroke widths: upper left, towards the viewer.
+const LIGHT: glam::Vec3 = glam::Vec3::new(-0.45, 0.55, 0.70);
+
+/// Traces the strokes on a descriptor `k` times the output size.
+pub fn trace(desc: &Descriptor, gb: &GBuffer, params: &HatchParams, k: u32) -> Vec<HatchStroke> {
+    let field = Field::new(desc, gb, params.range, (0.5 * params.spacing * k as f32) as usize);
+    let mut out = Vec::new();
+    for (on, across) in [(Hatch::U, false), (Hatch::V, true)] {
+        if params.which == on || params.which == Hatch::Both {
+            let lines = Tracer::new(&field, across, params.spacing * k as f32).run();
+            out.extend(lines.into_iter().map(|l| field.stroke(l, k)));
+        }
+    }
+    out
+}
+
+/// Per pixel: the doubled-angle direction of largest |κ| (zero where undefined), whether a
+/// stroke may pass, and the tone.
+struct Field {
+    width: usize,
+    height: usize,
+    doubled: Vec<Vec2>,
+    open: Vec<bool>,
+    tone: Vec<f32>,
+    strength: Vec<f32>,
+}
+
+impl Field {
+    fn new(desc: &Descriptor, gb: &GBuffer, range: f32, radius: usize) -> Field {
+        use rayon::prelude::*;
+        let light = LIGHT.normalize();
+        let texel = |i: usize| {
+            let (ku, kv) = (desc.ku(i), desc.kv(i));
+            let c = curvedness(ku, kv);
+            // Image axes (y down); the direction of largest |κ| is u or u turned.
+            let u = desc.u(i);
+            let d = if ku.abs() >= kv.abs() { Vec2::new(u.x, -u.y) } else { Vec2::new(u.y, u.x) };
+            let anisotropy = (ku.abs() - kv.abs()).abs() / (ku.abs() + kv.abs()).max(1e-6);
+            let open = gb.covered(i) && desc.ws(i).max(desc.wc(i)) < 0.5;
+            // Nearly flat surface (C under a tenth of the range) has no direction worth drawing.
+            let doubled = if open && c > 0.1 * range {
+                Vec2::new(d.x * d.x - d.y * d.y, 2.0 * d.x * d.y) * anisotropy.min(1.0)
+            } else {
+                Vec2::ZERO
+            };
+            let t = gb.texels[i];
+            let tone = 1.0 - glam::Vec3::new(t[0], t[1], t[2]).dot(light).max(0.0);
+            (doubled, open, tone, crate::view::quantity::tanh(c / range))
+        };
+        let all: Vec<(Vec2, bool, f32, f32)> = (0..gb.texels.len()).into_par_iter().map(texel).collect();
+        let doubled: Vec<Vec2> = all.iter().map(|a| a.0).collect();
+        let open = all.iter().map(|a| a.1).collect();
+        let tone = all.iter().map(|a| a.2).collect();
+        let strength = all.iter().map(|a| a.3).collect();
+        let (w, h) = (gb.width as usize, gb.height as usize);
+        // Smoothed over about one stroke spacing, as strokes sample it.
+        let doubled = blur(&blur(&doubled, w, h, radius, false), w, h, radius, true);
+        Field { width: w, height: h, doubled, open, tone, strength }
+    }
+
+    fn index(&self, p: Vec2) -> Option<usize> {
+        let (x, y) = (p.x.floor(), p.y.floor());
+        (x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height)
+            .then(|| y as usize * self.width + x as usize)
+    }
+
+    fn open_at(&self, p: Vec2) -> bool {
+        self.index(p).is_some_and(|i| self.open[i])
+    }
+
+    /// The direction at `p` (bilinear in doubled angles), turned by 90° if `across`, with
+    /// the sign nearest `heading`; `None` where the field is too weak to follow.
+    fn direction(&self, p: Vec2, across: bool, heading: Vec2) -> Option<Vec2> {
+        let q = p - 0.5;
+        let (x0, y0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = (q.x - x0, q.y - y0);
+        let mut sum = Vec2::ZERO;
+        for (dx, dy, w) in [
+            (0., 0., (1. - fx) * (1. - fy)),
+            (1., 0., fx * (1. - fy)),
+            (0., 1., (1. - fx) * fy),
+            (1., 1., fx * fy),
+        ] {
+            let (x, y) = (
+                (x0 + dx).clamp(0.0, self.width as f32 - 1.0),
+                (y0 + dy).clamp(0.0, self.height as f32 - 1.0),
+            );
+            sum += self.doubled[y as usize * self.width + x as usize] * w;
+        }
+        let len = sum.length();
+        if len < 0.05 {
+            return None;
+        }
+        // The half angle of (cos 2θ, sin 2θ): cos θ = √((1 + cos 2θ)/2), sin θ with sin 2θ's sign.
+        let c = sum.x / len;
+        let mut d =
+            Vec2::new((0.5 * (1.0 + c)).max(0.0).sqrt(), (0.5 * (1.0 - c)).max(0.0).sqrt().copysign(sum.y));
+        if across {
+            d = d.perp();
+        }
+        Some(if d.dot(heading) < 0.0 { -d } else { d })
+    }
+
+    /// A traced line as a stroke in output pixels, its width from the mean tone and strength.
+    fn stroke(&self, line: Vec<Vec2>, k: u32) -> HatchStroke {
+        let samples: Vec<usize> = line.iter().filter_map(|p| self.index(*p)).collect();
+        let mean = |v: &[f32]| samples.iter().map(|&i| v[i]).sum::<f32>() / samples.len().max(1) as f32;
+        let width = 0.35 + 1.1 * mean(&self.tone) * (0.5 + 0.5 * mean(&self.strength));
+        HatchStroke { points: line.into_iter().map(|p| p / k as f32).collect(), width }
+    }
+}
+
+/// A box blur of `radius` along rows (or columns, `vertical`), by running sums.
+fn blur(v: &[Vec2], w: usize, h: usize, radius: usize, vertical: bool) -> Vec<Vec2> {
+    let (len, lines) = if vertical { (h, w) } else { (w, h) };
+    let at = |line: usize, k: usize| if vertical { k * w + line } else { line * w + k };
+    let mut out = vec![Vec2::ZERO; v.len()];
+    for line in 0..lines {
+        let mut sum = Vec2::ZERO;
+        for k in 0..radius.min(len) {
+            sum += v[at(line, k)];
+        }
+        for k in 0..len {
+            if k + radius < len {
+                sum += v[at(line, k + radius)];
+            }
+            if k > radius {
+                sum -= v[at(line, k - radius - 1)];
+            }
+            out[at(line, k)] = sum / (2 * radius + 1) as f32;
+        }
+    }
+    out
+}
+
+/// Jobard–Lefer: a stroke ends where it comes within `test` of another; new strokes start
+/// `sep` to either side of finished ones, then at any point of a grid still farther than
+/// `sep` from every stroke.
+struct Tracer<'a> {
+    field: &'a Field,
+    across: bool,
+    sep: f32,
+    test: f32,
+    step: f32,
+    /// Points of finished strokes by cell of side `sep`, row-major.
+    cells: Vec<Vec<Vec2>>,
+    columns: i32,
+    rows: i32,
+    lines: Vec<Vec<Vec2>>,
+}
+
+impl<'a> Tracer<'a> {
+    fn new(field: &'a Field, across: bool, sep: f32) -> Tracer<'a> {
+        let columns = (field.width as f32 / sep).ceil() as i32 + 1;
+        let rows = (field.height as f32 / sep).ceil() as i32 + 1;
+        let cells = vec![Vec::new(); (columns * rows) as usize];
+        Tracer {
+            field,
+            across,
+            sep,
+            test: 0.5 * sep,
+            step: 0.5_f32.max(sep / 12.0),
+            cells,
+            columns,
+            rows,
+            lines: vec![],
+        }
+    }
+
+    fn cell(&self, p: Vec2) -> (i32, i32) {
+        ((p.x / self.sep).floor() as i32, (p.y / self.sep).floor() as i32)
+    }
+
+    fn cell_points(&self, (x, y): (i32, i32)) -> &[Vec2] {
+        if x < 0 || y < 0 || x >= self.columns || y >= self.rows {
+            return &[];
+        }
+        &self.cells[(y * self.columns + x) as usize]
+    }
+
+    /// Whether a finished stroke passes within `d` of `p`.
+    fn near(&self, p: Vec2, d: f32) -> bool {
+        let (cx, cy) = self.cell(p);
+        (-1..=1).any(|dy| {
+            (-1..=1)
+                .any(|dx| self.cell_points((cx + dx, cy + dy)).iter().any(|q| q.distance_squared(p) < d * d))
+        })
+    }
+
+    fn run(mut self) -> Vec<Vec<Vec2>> {
+        let (w, h) = (self.field.width as f32, self.field.height as f32);
+        let grid: Vec<Vec2> = (0..(h / self.sep).ceil() as i32)
+            .flat_map(|j| (0..(w / self.sep).ceil() as i32).map(move |i| (i, j)))
+            .map(|(i, j)| Vec2::new((i as f32 + 0.5) * self.sep, (j as f32 + 0.5) * self.sep))
+            .collect();
+        let mut queue: Vec<Vec2> = Vec::new();
+        let mut next_grid = grid.into_iter();
+        loop {
+            let seed = match queue.pop() {
+                Some(s) => s,
+                None => match next_grid.next() {
+                    Some(s) => s,
+                    None => break,
+                },
+            };
+            if !self.field.open_at(seed) || self.near(seed, self.sep * 0.99) {
+                continue;
+            }
+            let line = self.streamline(seed);
+            if line.len() as f32 * self.step < 2.0 * self.sep {
+                continue;
+            }
+            // Seeds `sep` to either side, every few steps along the new stroke.
+            let every = ((self.sep / self.step) as usize / 2).max(1);
+            for pair in line.windows(2).step_by(every) {
+                let side = (pair[1] - pair[0]).normalize_or_zero().perp() * self.sep;
+                queue.extend([pair[0] + side, pair[0] - side]);
+            }
+            for p in &line {
+                let (x, y) = self.cell(*p);
+                if x >= 0 && y >= 0 && x < self.columns && y < self.rows {
+                    self.cells[(y * self.columns + x) as usize].push(*p);
+                }
+            }
+            self.lines.push(line);
+        }
+        self.lines
+    }
+
+    /// Both halves from `seed`, joined.
+    fn streamline(&self, seed: Vec2) -> Vec<Vec2> {
+        let Some(d0) = self.field.direction(seed, self.across, Vec2::X) else { return vec![] };
+        let mut back = self.half(seed, -d0);
+        back.reverse();
+        back.push(seed);
+        back.extend(self.half(seed, d0));
+        back
+    }
+
+    /// Midpoint (RK2) steps from `p` heading `heading`, until a stop.
+    fn half(&self, mut p: Vec2, mut heading: Vec2) -> Vec<Vec2> {
+        let mut out = Vec::new();
+        let max_steps = (4 * (self.field.width + self.field.height)) as f32 / self.step;
+        while (out.len() as f32) < max_steps {
+            let Some(d1) = self.field.direction(p, self.across, heading) else { break };
+            let mid = p + d1 * (0.5 * self.step);
+            let Some(d2) = self.field.direction(mid, self.across, d1) else { break };
+            let q = p + d2 * self.step;
+            if !self.field.open_at(q) || self.near(q, self.test) {
+                break;
+            }
+            // A stroke that turns back on itself (a spiral round an umbilic) ends too.
+            if out.len() > 8
+                && out[..out.len() - 8].iter().any(|o: &Vec2| o.distance_squared(q) < self.test * self.test)
+            {
+                break;
+            }
+            out.push(q);
+            (p, heading) = (q, d2);
+        }
+        out
+    }
+}
+
+/// Strokes `strokes` in black over `img`.
+pub fn paint(img: &image::RgbaImage, strokes: &[HatchStroke]) -> image::RgbaImage {
+    use crate::lines::stroke::{on_pixmap, path_of, round_stroke};
+    let mut paint = tiny_skia::Paint { anti_alias: true, ..Default::default() };
+    paint.set_color_rgba8(0, 0, 0, 255);
+    on_pixmap(img, |pixmap| {
+        for s in strokes {
+            if let Some(p) = path_of(&s.points, false) {
+                pixmap.stroke_path(
+                    &p,
+                    &paint,
+                    &round_stroke(s.width),
+                    tiny_skia::Transform::identity(),
+                    None,
+                );
+            }
+        }
+    })
+}
+
+/// The strokes as an SVG group, one path each.
+pub fn svg(strokes: &[HatchStroke]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::from("  <g id=\"hatching\" fill=\"none\" stroke=\"#000\" stroke-linecap=\"round\" stroke-linejoin=\"round\">\n");
+    for s in strokes {
+        let d = crate::lines::svg::points_data(&s.points, false);
+        let _ = writeln!(out, "    <path d=\"{d}\" stroke-width=\"{:.2}\"/>", s.width);
+    }
+    out.push_str("  </g>\n");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axial_directions_keep_their_heading() {
+        // A uniform field at 30°: both signs read as one direction, heading kept.
+        let d = Vec2::from_angle(30f32.to_radians());
+        let f = Field {
+            width: 4,
+            height: 4,
+            doubled: vec![Vec2::new(d.x * d.x - d.y * d.y, 2.0 * d.x * d.y); 16],
+            open: vec![true; 16],
+            tone: vec![0.5; 16],
+            strength: vec![1.0; 16],
+        };
+        let fwd = f.direction(Vec2::new(2.0, 2.0), false, d).unwrap();
+        let back = f.direction(Vec2::new(2.0, 2.0), false, -d).unwrap();
+        assert!(fwd.distance(d) < 1e-5 && back.distance(-d) < 1e-5, "{fwd} {back}");
+        assert!(f.direction(Vec2::new(2.0, 2.0), true, d.perp()).unwrap().distance(d.perp()) < 1e-5);
+    }
+}
