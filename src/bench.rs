@@ -188,8 +188,10 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
     let t = Instant::now();
     let params = hatch::HatchParams { which: Hatch::U, spacing: 6.0, range: 8.0 };
     let strokes = hatch::trace(desc, gb, &params, 1);
+    let traced = t.elapsed();
     let _ = hatch::paint(&image::RgbaImage::new(gb.width, gb.height), &strokes);
-    rows.push(("cpu view.hatch u (seed, trace, stroke)", t.elapsed()));
+    rows.push(("cpu view.hatch u: seed and trace", traced));
+    rows.push(("cpu view.hatch u: seed, trace and stroke", t.elapsed()));
     rows
 }
 

@@ -142,6 +142,8 @@ fn mesh_fixtures() -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = ["tests/data/**/*", "assets/*"]
         .iter()
         .flat_map(|g| glob::glob(root.join(g).to_str().unwrap()).unwrap().flatten())
+        // tests/data/fuzz holds hostile inputs, refused by design.
+        .filter(|p| !p.components().any(|c| c.as_os_str() == "fuzz"))
         .filter(|p| {
             let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
             lightwarp::scene::formats::Format::from_extension(&ext).is_some()

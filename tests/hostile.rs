@@ -368,3 +368,11 @@ fn bad_depth_values_are_blamed_on_the_depth_image() {
     run(&negative, "negative.exr: no depth is positive inside the mask");
     assert!(!dir.path().join("never.png").exists() && !Path::new("never.png").exists());
 }
+
+#[test]
+fn a_glb_declaring_less_than_its_header_is_refused_not_underflowed() {
+    // Found by `cargo fuzz run mesh`: the gltf crate subtracted the header's size from the
+    // declared length unchecked (a panic with overflow checks).
+    let glb = data_arg("fuzz/glb_length_underflow.glb");
+    refused(&["curvature", &glb, "-o", "never.png"], &[], "the GLB header declares 2 bytes");
+}

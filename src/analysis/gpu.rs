@@ -14,8 +14,8 @@ const STEP_STRIDE: u64 = 256;
 /// Pixels per invocation of diffusion.wgsl (BW, BH there).
 const DIFFUSION_BLOCK: (u32, u32) = (8, 16);
 
-/// The per-step uniform (`Step` in diffusion.wgsl): the step index (a `u32`), written every
-/// [`STEP_STRIDE`] bytes and bound as 16 (the smallest uniform binding).
+/// The per-step uniform (`Step` in diffusion.wgsl): the step index (a `u32`), written every 256
+/// bytes (`STEP_STRIDE`) and bound as 16 (the smallest uniform binding).
 pub const STEP_MIRROR: crate::gpu::mirror::Mirror = crate::gpu::mirror::Mirror {
     file: "diffusion.wgsl",
     source: concat!(

@@ -155,29 +155,46 @@ impl Field {
         let samples: Vec<usize> = line.iter().filter_map(|p| self.index(*p)).collect();
         let mean = |v: &[f32]| samples.iter().map(|&i| v[i]).sum::<f32>() / samples.len().max(1) as f32;
         let width = 0.35 + 1.1 * mean(&self.tone) * (0.5 + 0.5 * mean(&self.strength));
-        HatchStroke { points: line.into_iter().map(|p| p / k as f32).collect(), width }
+        // A tenth of an output pixel: invisible, and far fewer segments to stroke and store.
+        let points: Vec<Vec2> = line.into_iter().map(|p| p / k as f32).collect();
+        HatchStroke { points: crate::lines::extract::simplify(&points, false, 0.1), width }
     }
 }
 
-/// A box blur of `radius` along rows (or columns, `vertical`), by running sums.
+/// A box blur of `radius` along rows (or columns, `vertical`), by running sums; columns
+/// are summed a whole row at a time, so memory is read in order.
 fn blur(v: &[Vec2], w: usize, h: usize, radius: usize, vertical: bool) -> Vec<Vec2> {
-    let (len, lines) = if vertical { (h, w) } else { (w, h) };
-    let at = |line: usize, k: usize| if vertical { k * w + line } else { line * w + k };
+    use rayon::prelude::*;
+    let norm = 1.0 / (2 * radius + 1) as f32;
     let mut out = vec![Vec2::ZERO; v.len()];
-    for line in 0..lines {
-        let mut sum = Vec2::ZERO;
-        for k in 0..radius.min(len) {
-            sum += v[at(line, k)];
-        }
-        for k in 0..len {
-            if k + radius < len {
-                sum += v[at(line, k + radius)];
+    if !vertical {
+        out.par_chunks_mut(w).zip(v.par_chunks(w)).for_each(|(o, row)| {
+            let mut sum: Vec2 = row[..radius.min(w)].iter().copied().sum();
+            for k in 0..w {
+                if k + radius < w {
+                    sum += row[k + radius];
+                }
+                if k > radius {
+                    sum -= row[k - radius - 1];
+                }
+                o[k] = sum * norm;
             }
-            if k > radius {
-                sum -= v[at(line, k - radius - 1)];
-            }
-            out[at(line, k)] = sum / (2 * radius + 1) as f32;
+        });
+        return out;
+    }
+    let row = |y: usize| &v[y * w..(y + 1) * w];
+    let mut sum = vec![Vec2::ZERO; w];
+    for y in 0..radius.min(h) {
+        sum.iter_mut().zip(row(y)).for_each(|(s, x)| *s += *x);
+    }
+    for y in 0..h {
+        if y + radius < h {
+            sum.iter_mut().zip(row(y + radius)).for_each(|(s, x)| *s += *x);
         }
+        if y > radius {
+            sum.iter_mut().zip(row(y - radius - 1)).for_each(|(s, x)| *s -= *x);
+        }
+        out[y * w..(y + 1) * w].iter_mut().zip(&sum).for_each(|(o, s)| *o = *s * norm);
     }
     out
 }
@@ -208,7 +225,7 @@ impl<'a> Tracer<'a> {
             across,
             sep,
             test: 0.5 * sep,
-            step: 0.5_f32.max(sep / 12.0),
+            step: 1.0_f32.max(sep / 12.0),
             cells,
             columns,
             rows,

@@ -107,17 +107,6 @@ impl Quantity {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn tanh_is_close() {
-        for k in -1000..=1000 {
-            let x = k as f32 * 0.01;
-            assert!((super::tanh(x) - x.tanh()).abs() < 1e-4, "{x}");
-        }
-    }
-}
-
 /// Koenderink's shape index for κu ≥ κv: −1 a convex cap, −1/2 a convex cylinder, 0 a
 /// saddle, 1/2 a concave cylinder, 1 a cup (concave positive, as everywhere here); 0 where
 /// the surface is flat.
@@ -149,4 +138,15 @@ pub fn curvedness(ku: f32, kv: f32) -> f32 {
 fn direction_degrees(desc: &Descriptor, i: usize) -> f32 {
     let u = desc.u(i);
     u.y.atan2(u.x).to_degrees().rem_euclid(180.0)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tanh_is_close() {
+        for k in -1000..=1000 {
+            let x = k as f32 * 0.01;
+            assert!((super::tanh(x) - x.tanh()).abs() < 1e-4, "{x}");
+        }
+    }
 }

@@ -75,10 +75,31 @@ const GEOMETRY_EXTENSIONS: [&str; 4] = [
     "EXT_mesh_gpu_instancing",
 ];
 
+/// The GLB header's and chunks' lengths against the file (the gltf crate subtracts the
+/// header's size from the declared length unchecked: found by `cargo fuzz`, FUZZING.md).
+fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
+    let word =
+        |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let declared = word(8).ok_or("the GLB header is cut short")?;
+    if declared < 20 || declared > bytes.len() {
+        return Err(format!("the GLB header declares {declared} bytes; the file has {}", bytes.len()));
+    }
+    let mut at = 12;
+    while at + 8 <= declared {
+        let chunk = word(at).ok_or("a GLB chunk header is cut short")?;
+        if chunk > declared - at - 8 {
+            return Err(format!("a GLB chunk declares {chunk} bytes beyond the file's end"));
+        }
+        at += 8 + chunk;
+    }
+    Ok(())
+}
+
 /// The document with what lightwarp does not read taken out first (see [`strip_unused`]),
 /// then checked strictly by the `gltf` crate; what was taken out is said once.
 fn read_document(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, String> {
     let (json, blob) = if bytes.starts_with(b"glTF") {
+        check_glb_lengths(bytes)?;
         let glb = gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?;
         (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
     } else {
