@@ -45,7 +45,7 @@ fn main() -> lightwarp::Result<()> {
     settings.image.size = Size(480, 360);
     settings.warping.alpha = 0.4;
     settings.shading.material = lightwarp::settings::MaterialName("glossy".into());
-    settings.lines.enabled = true;
+    settings.lines.enabled = lightwarp::lines::LineKinds::OUTLINE;
 
     let (positions, faces) = torus(1.0, 0.35, 48, 24);
     let input = Input::MeshData(Arc::new(Mesh::from_arrays(positions, faces, None, None)?));

@@ -19,7 +19,7 @@ lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimu
 lw curvature --normals tests/data/normalmaps/check_normal_sphere.exr -o "$out/normals-sphere.png" --supersample 1 --background white
 lw curvature --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile.png" --supersample 1
 lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-render.png" --supersample 1 --env tests/data/courtyard_small.hdr --material glossy --compare
-for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch; do
+for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch technical; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done
 # Curvature quantities with their legends; hatching; directions with strokes over them.
@@ -35,4 +35,10 @@ lw curvature --quantity directions --hatch u --hatch-spacing 8 -o "$out/directio
 for style in cartoon exaggerated glossy diffuse curvature ink chrome; do
   lw render tests/data/hard/bracket_flat.ply --style "$style" -o "$out/hard-$style.png" --size 320x240 --azimuth 35 --elevation 25 --background white
 done
+# Line drawings: the outline, the descriptor's ridges and valleys, the ink preset, and
+# suggestive contours with everything else.
+lw lines -o "$out/lines-outline.png" --size $size --background white
+lw lines --lines=ridges,valleys --scale 0.012 -o "$out/lines-ridges-valleys.png" --size $size --background white
+lw lines --style ink -o "$out/lines-ink.png" --size $size
+lw lines --lines=silhouettes,creases,ridges,valleys,suggestive --scale 0.012 -o "$out/lines-suggestive.png" --size $size --background white
 echo "gallery written to $out"

@@ -192,6 +192,11 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
     let _ = hatch::paint(&image::RgbaImage::new(gb.width, gb.height), &strokes);
     rows.push(("cpu view.hatch u: seed and trace", traced));
     rows.push(("cpu view.hatch u: seed, trace and stroke", t.elapsed()));
+    let t = Instant::now();
+    let all =
+        crate::lines::FeatureParams { ridges: true, valleys: true, suggestive: true, ..Default::default() };
+    let _ = crate::lines::features::extract(gb, desc, &all, &LineParams::default());
+    rows.push(("cpu lines.features: ridges, valleys, suggestive", t.elapsed()));
     rows
 }
 

@@ -6,7 +6,7 @@ use crate::engine::{Engine, PreparedEnv, PreparedMesh};
 use crate::error::{Error, Result};
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
-use crate::lines::{self, stroke, svg, LineParams, LineStyle, Polyline};
+use crate::lines::{self, stroke, svg, FeatureParams, LineKind, LineKinds, LineParams, LineStyle, Polyline};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Placement, Subdivide};
 use crate::shading::{env_from_world, GpuEnv, ShadeParams};
@@ -131,8 +131,12 @@ impl Input {
 pub struct LineOverlay {
     /// Stroke the lines over the picture.
     pub draw: bool,
+    /// The kinds found (those drawn, or the outline for an SVG when none are drawn).
+    pub kinds: LineKinds,
     /// Extraction settings (in output pixels).
     pub params: LineParams,
+    /// Ridge, valley and suggestive-contour thresholds (the kinds come from `kinds`).
+    pub features: FeatureParams,
     /// Stroke style.
     pub style: LineStyle,
     /// Also write the lines as SVG here.
@@ -387,12 +391,39 @@ impl ViewSpec {
         })
     }
 
-    /// Lines found in a G-buffer rendered at `k` times the output size, in output pixels.
-    fn find_lines(&self, gb: &GBuffer) -> Vec<Polyline> {
+    /// Lines found in a G-buffer rendered at `k` times the output size (and its descriptor,
+    /// for ridges, valleys and suggestive contours), in output pixels.
+    fn find_lines(&self, gb: &GBuffer, desc: Option<&Descriptor>) -> Vec<Polyline> {
         let k = self.supersample as f32;
-        let p = &self.lines.params;
-        let params = LineParams { tolerance: p.tolerance * k, min_length: p.min_length * k, ..*p };
-        stroke::scaled(lines::extract(gb, &params), 1.0 / k)
+        let (p, kinds) = (&self.lines.params, self.lines.kinds);
+        let params = LineParams {
+            tolerance: p.tolerance * k,
+            min_length: p.min_length * k,
+            creases: kinds.has(LineKind::Crease),
+            ..*p
+        };
+        let mut found: Vec<Polyline> = if kinds.has(LineKind::Silhouette) || kinds.has(LineKind::Crease) {
+            lines::extract(gb, &params).into_iter().filter(|l| kinds.has(l.kind)).collect()
+        } else {
+            vec![]
+        };
+        let features = FeatureParams {
+            ridges: kinds.has(LineKind::Ridge),
+            valleys: kinds.has(LineKind::Valley),
+            suggestive: kinds.has(LineKind::Suggestive),
+            // One and a half times the diffusion's blur radius, in the G-buffer's pixels.
+            margin: 1.5 * self.analysis.scale * gb.height as f32,
+            ..self.lines.features
+        };
+        if let (true, Some(desc)) = (features.any(), desc) {
+            found.splice(0..0, lines::features::extract(gb, desc, &features, &params));
+        }
+        stroke::scaled(found, 1.0 / k)
+    }
+
+    /// Whether the lines need the descriptor.
+    fn lines_need_descriptor(&self) -> bool {
+        [LineKind::Ridge, LineKind::Valley, LineKind::Suggestive].iter().any(|k| self.lines.kinds.has(*k))
     }
 
     /// Strokes the lines over `picture` when asked to.
@@ -549,7 +580,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let a = v.analyse(engine, &subject, k)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
-    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb) } else { vec![] };
+    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb, Some(&a.desc)) } else { vec![] };
     let mut frame = Frame::new(picture, lines);
     frame.decor = curvature::decor(&a.desc, &a.gb, &style, k);
     if extras.descriptor {
@@ -624,7 +655,7 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let a = v.analyse(engine, &subject, k)?;
-    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb) } else { vec![] };
+    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb, Some(&a.desc)) } else { vec![] };
     let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
         let params = ShadeParams::new(
             alpha,
@@ -729,8 +760,12 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
-    let (_, _, gb, _) = v.gbuffer(engine, &subject, v.supersample)?;
-    let lines = v.find_lines(&gb);
+    let lines = if v.lines_need_descriptor() {
+        let a = v.analyse(engine, &subject, v.supersample)?;
+        v.find_lines(&a.gb, Some(&a.desc))
+    } else {
+        v.find_lines(&v.gbuffer(engine, &subject, v.supersample)?.2, None)
+    };
     let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
     Ok(Frame::new(stroke::draw_over(&canvas, &lines, &v.lines.style), lines))
 }

@@ -20,6 +20,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("ink", include_str!("../styles/ink.toml")),
     ("chrome", include_str!("../styles/chrome.toml")),
     ("hatch", include_str!("../styles/hatch.toml")),
+    ("technical", include_str!("../styles/technical.toml")),
 ];
 
 /// A loaded preset.

@@ -376,3 +376,11 @@ fn a_glb_declaring_less_than_its_header_is_refused_not_underflowed() {
     let glb = data_arg("fuzz/glb_length_underflow.glb");
     refused(&["curvature", &glb, "-o", "never.png"], &[], "the GLB header declares 2 bytes");
 }
+
+#[test]
+fn a_colour_with_multibyte_characters_is_refused_not_sliced() {
+    // Found by `cargo fuzz run style`: '#dțǛc' is 7 bytes and was sliced by byte.
+    refused(&["curvature", "--background", "#dțǛc", "-o", "never.png"], &[], "--background");
+    let style = data_arg("fuzz/style_multibyte_colour.toml");
+    refused(&["render", "--style", &style, "-o", "never.png"], &[], "color");
+}

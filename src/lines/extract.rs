@@ -16,6 +16,60 @@ pub enum LineKind {
     Silhouette,
     /// A normal discontinuity on a continuous surface.
     Crease,
+    /// A convex extremum of the larger principal curvature ([`super::features`]).
+    Ridge,
+    /// A concave extremum of the larger principal curvature.
+    Valley,
+    /// A suggestive contour: a valley of n·v away from silhouettes.
+    Suggestive,
+}
+
+impl LineKind {
+    /// Every kind, in drawing order.
+    pub const ALL: [LineKind; 5] =
+        [LineKind::Suggestive, LineKind::Ridge, LineKind::Valley, LineKind::Crease, LineKind::Silhouette];
+
+    /// The kind's name in settings and SVG group ids (plural).
+    pub fn name(self) -> &'static str {
+        match self {
+            LineKind::Silhouette => "silhouettes",
+            LineKind::Crease => "creases",
+            LineKind::Ridge => "ridges",
+            LineKind::Valley => "valleys",
+            LineKind::Suggestive => "suggestive",
+        }
+    }
+}
+
+/// A set of line kinds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct LineKinds(u8);
+
+impl LineKinds {
+    /// No lines.
+    pub const NONE: LineKinds = LineKinds(0);
+    /// Silhouettes and creases: the outline drawing.
+    pub const OUTLINE: LineKinds = LineKinds(1 << LineKind::Silhouette as u8 | 1 << LineKind::Crease as u8);
+
+    /// The set of `kinds`.
+    pub fn of(kinds: &[LineKind]) -> LineKinds {
+        LineKinds(kinds.iter().fold(0, |m, k| m | 1 << *k as u8))
+    }
+
+    /// Whether `kind` is in the set.
+    pub fn has(self, kind: LineKind) -> bool {
+        self.0 & (1 << kind as u8) != 0
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The kinds in the set, in drawing order.
+    pub fn kinds(self) -> Vec<LineKind> {
+        LineKind::ALL.into_iter().filter(|k| self.has(*k)).collect()
+    }
 }
 
 /// A polyline in picture pixels (x right, y down).
@@ -84,13 +138,26 @@ pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
     for kind in [LineKind::Silhouette, LineKind::Crease] {
         let edges: Vec<(Corner, Corner)> =
             cracks.iter().filter(|c| c.2 == kind).map(|c| (c.0, c.1)).collect();
-        for chain in pruned_chains(edges, params.min_length, gb.width, params.smoothing) {
-            let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| corner_pos(c, gb.width)).collect();
-            smooth(&mut points, chain.closed, params.smoothing);
-            let points = simplify(&points, chain.closed, params.tolerance);
-            let depth = points.iter().map(|p| depth_at(gb, *p)).collect();
-            out.push(Polyline { points, depth, closed: chain.closed, kind });
-        }
+        out.extend(chain_polylines(edges, &|c| corner_pos(c, gb.width), gb, params, kind));
+    }
+    out
+}
+
+/// Edges between nodes (at `pos`) chained into pruned, smoothed, simplified polylines.
+pub(crate) fn chain_polylines(
+    edges: Vec<(u32, u32)>,
+    pos: &dyn Fn(u32) -> Vec2,
+    gb: &GBuffer,
+    params: &LineParams,
+    kind: LineKind,
+) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    for chain in pruned_chains(edges, params.min_length, pos, params.smoothing) {
+        let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| pos(c)).collect();
+        smooth(&mut points, chain.closed, params.smoothing);
+        let points = simplify(&points, chain.closed, params.tolerance);
+        let depth = points.iter().map(|p| depth_at(gb, *p)).collect();
+        out.push(Polyline { points, depth, closed: chain.closed, kind });
     }
     out
 }
@@ -225,12 +292,12 @@ struct Chain {
 fn pruned_chains(
     mut edges: Vec<(Corner, Corner)>,
     min_length: f32,
-    width: u32,
+    pos: &dyn Fn(u32) -> Vec2,
     smoothing: u32,
 ) -> Vec<Chain> {
     // The length the chain will have once smoothed (a staircase is longer than its line).
     let short = |c: &Chain| {
-        let mut p: Vec<Vec2> = c.corners.iter().map(|&k| corner_pos(k, width)).collect();
+        let mut p: Vec<Vec2> = c.corners.iter().map(|&k| pos(k)).collect();
         smooth(&mut p, c.closed, smoothing);
         Polyline { points: p, depth: vec![], closed: c.closed, kind: LineKind::Silhouette }.length()
             < min_length

@@ -43,6 +43,9 @@ impl LineStyle {
         match kind {
             LineKind::Silhouette => self.width,
             LineKind::Crease => self.width * self.crease_width,
+            // Interior features are lighter than the outline: valleys, then ridges.
+            LineKind::Valley => self.width * 0.6,
+            LineKind::Ridge | LineKind::Suggestive => self.width * 0.45,
         }
     }
 }

@@ -33,11 +33,11 @@ pub fn document(
     s.push_str(more);
     let [r, g, b] = style.color;
     let widths = super::stroke::segment_widths(lines, style);
-    for kind in [LineKind::Silhouette, LineKind::Crease] {
-        let id = match kind {
-            LineKind::Silhouette => "silhouettes",
-            LineKind::Crease => "creases",
-        };
+    for kind in LineKind::ALL {
+        if !lines.iter().any(|l| l.kind == kind) && !matches!(kind, LineKind::Silhouette | LineKind::Crease) {
+            continue;
+        }
+        let id = kind.name();
         let _ = writeln!(
             s,
             r##"  <g id="{id}" fill="none" stroke="#{r:02x}{g:02x}{b:02x}" stroke-opacity="{}" stroke-width="{}" stroke-linecap="round" stroke-linejoin="round">"##,

@@ -16,7 +16,7 @@ mod values;
 pub use values::{MapChoice, MaterialName, Rgb8, Sharpness, Size, Value};
 
 use crate::analysis::{AnalysisParams, Importance};
-use crate::lines::{LineParams, LineStyle};
+use crate::lines::{FeatureParams, LineKinds, LineParams, LineStyle};
 use crate::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, Input, LineOverlay, RenderJob, ViewSpec};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
@@ -180,7 +180,9 @@ settings! {
     }
     /// Silhouette and crease lines.
     lines: LinesSettings {
-        enabled: bool = false; "lines", "Stroke silhouette and crease lines over the picture";
+        enabled: LineKinds = LineKinds::NONE; "lines", "Stroke lines over the picture: --lines (silhouettes and creases) or --lines=KINDS from silhouettes,creases,ridges,valleys,suggestive";
+        ridge_threshold: f32 = 6.0, 0 ..= 1e6; "line-ridge-threshold", "|κ| (per image height) a ridge or valley must exceed";
+        suggestive_threshold: f32 = 60.0, 0 ..= 1e9; "line-suggestive-threshold", "How sharply n·v must curve across a suggestive contour (per image height²)";
         width: f32 = 1.6, 0.01 ..= 100; "line-width", "Silhouette line width in pixels (creases are 0.7 of it)";
         color: Rgb8 = Rgb8([0, 0, 0]); "line-color", "Line colour: #rrggbb, white or black";
         opacity: f32 = 1.0, 0 ..= 1; "line-opacity", "Line opacity, 0 to 1";
@@ -360,8 +362,14 @@ impl Settings {
             supersample: self.image.supersample,
             background: self.image.background,
             lines: LineOverlay {
-                draw: l.enabled,
+                draw: !l.enabled.is_empty(),
+                kinds: if l.enabled.is_empty() { LineKinds::OUTLINE } else { l.enabled },
                 params: LineParams { crease_angle: l.crease_angle, ..Default::default() },
+                features: FeatureParams {
+                    curvature_threshold: l.ridge_threshold,
+                    suggestive_threshold: l.suggestive_threshold,
+                    ..Default::default()
+                },
                 style: LineStyle {
                     width: l.width,
                     color: l.color.0,

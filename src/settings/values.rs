@@ -209,7 +209,8 @@ impl Value for Background {
             "transparent" | "none" => Ok(Background::Transparent),
             "white" => Ok(Background::Color([255; 3])),
             "black" => Ok(Background::Color([0; 3])),
-            hex if hex.len() == 7 && hex.starts_with('#') => {
+            // ASCII first: the slices below are by byte (cargo fuzz found '#dțǛc').
+            hex if hex.len() == 7 && hex.starts_with('#') && hex.is_ascii() => {
                 let c = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).map_err(|_| bad());
                 Ok(Background::Color([c(1)?, c(3)?, c(5)?]))
             }
@@ -366,5 +367,44 @@ impl Value for MapChoice {
             MapChoice::Auto => "auto",
             MapChoice::Named(m) => m.name,
         })
+    }
+}
+
+impl Value for crate::lines::LineKinds {
+    const EXPECTS: &'static str =
+        "true (silhouettes and creases), false, or kinds: silhouettes,creases,ridges,valleys,suggestive";
+    const IS_BOOL: bool = true;
+    fn parse(text: &str) -> Result<Self, String> {
+        use crate::lines::{LineKind, LineKinds};
+        match text.trim() {
+            "true" | "" => return Ok(LineKinds::OUTLINE),
+            "false" | "none" => return Ok(LineKinds::NONE),
+            _ => {}
+        }
+        let kinds = text
+            .split(',')
+            .map(|k| {
+                let k = k.trim().to_ascii_lowercase();
+                LineKind::ALL
+                    .into_iter()
+                    .find(|kind| kind.name() == k || kind.name().trim_end_matches('s') == k)
+                    .ok_or_else(|| format!(": unknown line kind '{k}' (expected {})", Self::EXPECTS))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(LineKinds::of(&kinds))
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Boolean(b) => Self::parse(if *b { "true" } else { "false" }),
+            toml::Value::String(s) => Self::parse(s),
+            _ => Err(format!(" must be {}", Self::EXPECTS)),
+        }
+    }
+    fn to_toml(&self) -> Option<toml::Value> {
+        match *self {
+            k if k == crate::lines::LineKinds::OUTLINE => Some(toml::Value::Boolean(true)),
+            k if k.is_empty() => Some(toml::Value::Boolean(false)),
+            k => text_toml(k.kinds().iter().map(|k| k.name()).collect::<Vec<_>>().join(",")),
+        }
     }
 }

@@ -31,8 +31,10 @@ pub struct Legend {
     pub span: (f32, f32),
     /// Ticks, bottom to top.
     pub ticks: Vec<Tick>,
-    /// Name and units.
+    /// Name and units in the embedded font's capitals.
     pub title: &'static str,
+    /// Name and units for SVG text.
+    pub svg_title: &'static str,
     /// Font scale: glyphs are 5x7 cells of this many pixels.
     pub scale: u32,
     map: Colormap,
@@ -65,7 +67,15 @@ impl Legend {
                 Tick { value, t, y: row(t), label: number(value) }
             })
             .collect();
-        Legend { bar: [left, top, bar_w, bar_h], span, ticks, title: quantity.label(), scale, map }
+        Legend {
+            bar: [left, top, bar_w, bar_h],
+            span,
+            ticks,
+            title: quantity.label(),
+            svg_title: quantity.title(),
+            scale,
+            map,
+        }
     }
 
     /// Map position at picture row `y` inside the bar.
@@ -140,7 +150,7 @@ impl Legend {
             left + w + 4 * self.scale + 5 * GLYPH.2 * self.scale,
             top as f32 - 3.0 * s,
             8.0 * s,
-            self.title.to_lowercase()
+            self.svg_title
         );
         out
     }

@@ -92,7 +92,21 @@ impl Quantity {
         }
     }
 
-    /// Symbol and units for a legend.
+    /// Name and units as SVG text shows them.
+    pub fn title(self) -> &'static str {
+        match self {
+            Quantity::Mean => "H per image height",
+            Quantity::Gaussian => "K per image height²",
+            Quantity::Max => "κu per image height",
+            Quantity::Min => "κv per image height",
+            Quantity::ShapeIndex => "shape index S",
+            Quantity::Curvedness => "C per image height",
+            Quantity::Directions => "u direction, degrees",
+            Quantity::None => "",
+        }
+    }
+
+    /// Symbol and units for a legend painted with the embedded font (capitals only).
     pub fn label(self) -> &'static str {
         match self {
             Quantity::Mean => "H PER IMAGE HEIGHT",

@@ -1,0 +1,278 @@
+//! Feature lines from the descriptor: **ridges and valleys**, where the principal curvature
+//! of larger magnitude is extremal along its own principal direction (convex: ridge,
+//! concave: valley), and **suggestive contours**, image-space valleys of n·v (DeCarlo et
+//! al. 2004's approximation: n_z is minimal across the direction in which it curves most),
+//! away from silhouettes. Being the descriptor's, they are view-centred and take its scale
+//! and importance map: a coarse scale draws fewer, longer lines.
+//!
+//! Each kind is a scalar field `g` (a directional derivative) whose zero crossings on the
+//! sides between neighbouring pixels, found to sub-pixel position by linear interpolation,
+//! are joined cell by cell (marching squares) and then chained, pruned, smoothed and
+//! simplified as the silhouettes and creases are.
+
+use super::extract::{chain_polylines, LineKind, LineParams, Polyline};
+use crate::analysis::Descriptor;
+use crate::gbuffer::GBuffer;
+use glam::Vec2;
+use std::collections::HashMap;
+
+/// Which feature lines to find, and their thresholds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FeatureParams {
+    /// Ridges (convex extrema).
+    pub ridges: bool,
+    /// Valleys (concave extrema).
+    pub valleys: bool,
+    /// Suggestive contours.
+    pub suggestive: bool,
+    /// |κ| (per image height) a ridge or valley must exceed.
+    pub curvature_threshold: f32,
+    /// How strongly n·v must curve across a suggestive contour (per image height²).
+    pub suggestive_threshold: f32,
+    /// How far (pixels) lines keep from silhouettes, creases and the background: the
+    /// descriptor's curvature is blended to zero towards them over about the diffusion's
+    /// reach, which makes a false extremum just inside the outline. At least 4.
+    pub margin: f32,
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        FeatureParams {
+            ridges: false,
+            valleys: false,
+            suggestive: false,
+            curvature_threshold: 6.0,
+            suggestive_threshold: 60.0,
+            margin: 4.0,
+        }
+    }
+}
+
+impl FeatureParams {
+    /// Whether any kind is asked for.
+    pub fn any(&self) -> bool {
+        self.ridges || self.valleys || self.suggestive
+    }
+}
+
+/// Below this (|κ1| − |κ2|) / (|κ1| + |κ2|) the principal directions are not followed.
+const ANISOTROPY: f32 = 0.2;
+
+/// Per pixel: the derivative whose zero crossings are the lines, the direction it is taken
+/// along (axial, image axes, y down), the kind a crossing there would be, and the value a
+/// crossing must exceed (already compared with the threshold: `None` below it).
+struct Field {
+    g: Vec<f32>,
+    dir: Vec<Vec2>,
+    kind: Vec<Option<LineKind>>,
+    /// Maxima (ridges, valleys) or minima (suggestive contours) of the underlying value.
+    maxima: bool,
+}
+
+/// Feature polylines in the pixels of `gb` (the descriptor's size).
+pub fn extract(gb: &GBuffer, desc: &Descriptor, params: &FeatureParams, lines: &LineParams) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    let interior = interior_mask(gb, desc, params.margin);
+    if params.ridges || params.valleys {
+        out.extend(lines_of(&curvature_field(gb, desc, params, &interior), gb, lines));
+    }
+    if params.suggestive {
+        out.extend(lines_of(&suggestive_field(gb, params, &interior), gb, lines));
+    }
+    out
+}
+
+/// Per pixel: surface farther than `margin` from an outline, crease or the frame's border.
+fn interior_mask(gb: &GBuffer, desc: &Descriptor, margin: f32) -> Vec<bool> {
+    let (w, h) = (gb.width as usize, gb.height as usize);
+    let edge: Vec<bool> =
+        (0..w * h).map(|j| !gb.covered(j) || desc.ws(j) > 0.01 || desc.wc(j) > 0.5).collect();
+    // Box dilation, rows then columns, by running counts.
+    let dilate = |m: &[bool], vertical: bool| -> Vec<bool> {
+        let (len, lines) = if vertical { (h, w) } else { (w, h) };
+        let at = |line: usize, k: usize| if vertical { k * w + line } else { line * w + k };
+        let mut out = vec![true; m.len()];
+        let r = margin.max(4.0).round() as usize;
+        for line in 0..lines {
+            let mut count = (0..r.min(len)).filter(|&k| m[at(line, k)]).count();
+            for k in 0..len {
+                if k + r < len && m[at(line, k + r)] {
+                    count += 1;
+                }
+                if k > r && m[at(line, k - r - 1)] {
+                    count -= 1;
+                }
+                // The frame's border counts as an edge too.
+                out[at(line, k)] = count > 0 || k < r || k + r >= len;
+            }
+        }
+        out
+    };
+    dilate(&dilate(&edge, false), true).into_iter().map(|near| !near).collect()
+}
+
+/// Central differences of `v` at pixel `i` (x right, y down), per pixel.
+fn gradient(v: &[f32], w: usize, i: usize) -> Vec2 {
+    Vec2::new(0.5 * (v[i + 1] - v[i - 1]), 0.5 * (v[i + w] - v[i - w]))
+}
+
+fn curvature_field(gb: &GBuffer, desc: &Descriptor, p: &FeatureParams, interior: &[bool]) -> Field {
+    use rayon::prelude::*;
+    let n = gb.texels.len();
+    let w = gb.width as usize;
+    // The principal curvature of larger magnitude, and its direction in image axes.
+    let larger = |i: usize| {
+        let (ku, kv, u) = (desc.ku(i), desc.kv(i), desc.u(i));
+        if ku.abs() >= kv.abs() {
+            (ku, Vec2::new(u.x, -u.y))
+        } else {
+            (kv, Vec2::new(u.y, u.x))
+        }
+    };
+    let mag: Vec<f32> = (0..n).into_par_iter().map(|i| larger(i).0.abs()).collect();
+    let texel = |i: usize| {
+        let (k, d) = larger(i);
+        let (a, b) = (desc.ku(i).abs(), desc.kv(i).abs());
+        // Near an umbilic (a round cap, a sphere) the principal direction is arbitrary and
+        // every direction crosses zero: no line there.
+        if !interior[i] || mag[i] < p.curvature_threshold || (a - b).abs() < ANISOTROPY * (a + b) {
+            return (0.0, d, None);
+        }
+        let kind = match k > 0.0 {
+            true if p.valleys => Some(LineKind::Valley),
+            false if p.ridges => Some(LineKind::Ridge),
+            _ => None,
+        };
+        (gradient(&mag, w, i).dot(d), d, kind)
+    };
+    let all: Vec<(f32, Vec2, Option<LineKind>)> = (0..n).into_par_iter().map(texel).collect();
+    Field {
+        g: all.iter().map(|t| t.0).collect(),
+        dir: all.iter().map(|t| t.1).collect(),
+        kind: all.iter().map(|t| t.2).collect(),
+        maxima: true,
+    }
+}
+
+fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool]) -> Field {
+    use rayon::prelude::*;
+    let (w, h) = (gb.width as usize, gb.height as f32);
+    let nz: Vec<f32> = gb.texels.iter().map(|t| t[2]).collect();
+    let texel = |i: usize| {
+        if !interior[i] {
+            return (0.0, Vec2::ZERO, None);
+        }
+        // The Hessian of n_z (per pixel²) and its eigenvector of largest eigenvalue.
+        let (xx, yy) = (nz[i + 1] - 2.0 * nz[i] + nz[i - 1], nz[i + w] - 2.0 * nz[i] + nz[i - w]);
+        let xy = 0.25 * (nz[i + w + 1] - nz[i + w - 1] - nz[i - w + 1] + nz[i - w - 1]);
+        let (mean, diff) = (0.5 * (xx + yy), (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt());
+        if (mean + diff) * h * h < p.suggestive_threshold {
+            return (0.0, Vec2::ZERO, None);
+        }
+        let d = Vec2::from_angle(0.5 * (2.0 * xy).atan2(xx - yy));
+        (gradient(&nz, w, i).dot(d), d, Some(LineKind::Suggestive))
+    };
+    let all: Vec<(f32, Vec2, Option<LineKind>)> = (0..nz.len()).into_par_iter().map(texel).collect();
+    Field {
+        g: all.iter().map(|t| t.0).collect(),
+        dir: all.iter().map(|t| t.1).collect(),
+        kind: all.iter().map(|t| t.2).collect(),
+        maxima: false,
+    }
+}
+
+/// Where `g` crosses zero between pixels `a` and `b` (`step` from a to b), as the fraction
+/// of the way, if that crossing is an extremum of the kind the field wants.
+fn crossing(f: &Field, a: usize, b: usize, step: Vec2) -> Option<(f32, LineKind)> {
+    let kind = f.kind[a]?;
+    if f.kind[b] != Some(kind) {
+        return None;
+    }
+    let (da, db) = (f.dir[a], f.dir[b]);
+    // Directions are axial: g is odd in the direction, so b's is read along a's.
+    let gb = if da.dot(db) < 0.0 { -f.g[b] } else { f.g[b] };
+    let along = da.dot(step);
+    if along.abs() < 0.2 {
+        return None;
+    }
+    // A maximum: g falls through zero moving along +dir (a minimum: it rises).
+    let s = along.signum() * if f.maxima { 1.0 } else { -1.0 };
+    (f.g[a] * s > 0.0 && gb * s < 0.0).then(|| (f.g[a] / (f.g[a] - gb), kind))
+}
+
+/// The lines of one field: crossings on pixel sides, joined inside each 2x2 cell, chained.
+fn lines_of(f: &Field, gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
+    use rayon::prelude::*;
+    let (w, h) = (gb.width as usize, gb.height as usize);
+    // Side ids: 2i for the side between pixel i and its right neighbour, 2i + 1 below.
+    let centre = |i: usize| Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+    // Only pixels of some kind can start a crossing: a sparse list, then a map by side.
+    let found: Vec<(u32, Vec2, LineKind)> = (0..w * h)
+        .into_par_iter()
+        .filter(|&i| f.kind[i].is_some())
+        .flat_map_iter(|i| {
+            let (x, y) = (i % w, i / w);
+            let right = (x + 1 < w).then(|| (2 * i, i + 1, Vec2::X));
+            let down = (y + 1 < h).then(|| (2 * i + 1, i + w, Vec2::Y));
+            [right, down].into_iter().flatten().filter_map(move |(side, j, step)| {
+                crossing(f, i, j, step).map(|(t, k)| (side as u32, centre(i) + step * t, k))
+            })
+        })
+        .collect();
+    let at: HashMap<u32, (Vec2, LineKind)> = found.iter().map(|&(s, p, k)| (s, (p, k))).collect();
+    // The cells touching a crossing: a right side bounds the cells above and below it, a
+    // lower side those left and right of it (cell (x, y) spans pixels x..x+1, y..y+1).
+    let mut cells: Vec<usize> = Vec::new();
+    for &(side, _, _) in &found {
+        let (i, down) = (side as usize / 2, side % 2 == 1);
+        cells.push(i);
+        if down && i % w > 0 {
+            cells.push(i - 1);
+        } else if !down && i >= w {
+            cells.push(i - w);
+        }
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    let mut segments: HashMap<LineKind, Vec<(u32, u32)>> = HashMap::new();
+    for i in cells {
+        if i % w + 1 >= w || i / w + 1 >= h {
+            continue;
+        }
+        // The cell's four sides: top, bottom, left, right.
+        let sides = [2 * i, 2 * (i + w), 2 * i + 1, 2 * (i + 1) + 1].map(|s| s as u32);
+        for (a, b) in cell_pairs(&sides, &at) {
+            segments.entry(at[&a].1).or_default().push((a, b));
+        }
+    }
+    let pos = |id: u32| at.get(&id).map_or(Vec2::ZERO, |c| c.0);
+    let mut out = Vec::new();
+    for (kind, edges) in segments {
+        out.extend(chain_polylines(edges, &pos, gb, params, kind));
+    }
+    out
+}
+
+/// The crossings of one cell joined in pairs of one kind: two join; four (a saddle) join as
+/// the two shortest pairs.
+fn cell_pairs(sides: &[u32; 4], at: &HashMap<u32, (Vec2, LineKind)>) -> Vec<(u32, u32)> {
+    let get = |s: u32| at.get(&s).copied();
+    let found: Vec<u32> = sides.iter().copied().filter(|s| get(*s).is_some()).collect();
+    let kind = |s: u32| get(s).map(|c| c.1);
+    let point = |s: u32| get(s).map_or(Vec2::ZERO, |c| c.0);
+    let same = |a: u32, b: u32| kind(a) == kind(b);
+    match found.as_slice() {
+        [a, b] if same(*a, *b) => vec![(*a, *b)],
+        [a, b, c, d] => {
+            let len = |(p, q): (u32, u32)| point(p).distance(point(q));
+            let options = [((*a, *b), (*c, *d)), ((*a, *c), (*b, *d)), ((*a, *d), (*b, *c))];
+            options
+                .into_iter()
+                .filter(|(p, q)| same(p.0, p.1) && same(q.0, q.1))
+                .min_by(|x, y| (len(x.0) + len(x.1)).total_cmp(&(len(y.0) + len(y.1))))
+                .map(|(p, q)| vec![p, q])
+                .unwrap_or_default()
+        }
+        _ => vec![],
+    }
+}

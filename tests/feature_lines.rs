@@ -1,0 +1,173 @@
+//! Ridges, valleys and suggestive contours from the descriptor against closed forms: a
+//! Gaussian groove, Gaussian bumps, a sphere; the same lines at twice the size.
+
+mod common;
+
+use common::*;
+use glam::{Vec2, Vec3};
+use lightwarp::analysis::cpu;
+use lightwarp::lines::{features, FeatureParams, LineKind, LineParams, Polyline};
+use lightwarp::{AnalysisParams, GBuffer};
+
+/// The height field z(p) seen from above (depth 1000 − z), with its gradient.
+fn height_field(n: u32, z: impl Fn(Vec2) -> (f32, Vec2)) -> GBuffer {
+    GBuffer::from_fn(n, n, PIXEL_UNITS, |p| {
+        let (h, g) = z(p);
+        Some((Vec3::new(-g.x, -g.y, 1.0).normalize(), 1000.0 - h))
+    })
+}
+
+fn feature_lines(gb: &GBuffer, scale: f32) -> Vec<Polyline> {
+    let d = cpu::descriptor(gb, &AnalysisParams { scale, ..Default::default() }).unwrap();
+    let p = FeatureParams { ridges: true, valleys: true, ..Default::default() };
+    features::extract(gb, &d, &p, &LineParams::default())
+}
+
+/// A groove along y: z = −A exp(−x²/2σ²), in pixels.
+fn groove(n: u32, a: f32, sigma: f32) -> GBuffer {
+    height_field(n, |p| {
+        let e = (-p.x * p.x / (2.0 * sigma * sigma)).exp();
+        (-a * e, Vec2::new(a * e * p.x / (sigma * sigma), 0.0))
+    })
+}
+
+/// Image x of a point (the picture's centre at 0).
+fn x_of(p: Vec2, n: u32) -> f32 {
+    p.x - n as f32 / 2.0
+}
+
+#[test]
+fn a_gaussian_groove_has_one_valley_along_its_axis_and_ridges_on_its_shoulders() {
+    let (n, sigma) = (384, 30.0);
+    let lines = feature_lines(&groove(n, 40.0, sigma), 0.005);
+    let valleys: Vec<&Polyline> = lines.iter().filter(|l| l.kind == LineKind::Valley).collect();
+    assert_eq!(
+        valleys.len(),
+        1,
+        "one valley: {:?}",
+        lines.iter().map(|l| (l.kind, l.points.len())).collect::<Vec<_>>()
+    );
+    let v = valleys[0];
+    let off = v.points.iter().map(|p| x_of(*p, n).abs()).fold(0.0, f32::max);
+    assert!(off < 1.0, "the valley is {off} px off the axis");
+    let (top, bottom) = v.points.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.y), b.max(p.y)));
+    assert!(top < 12.0 && bottom > n as f32 - 12.0, "over its whole length: rows {top}..{bottom}");
+    for r in lines.iter().filter(|l| l.kind == LineKind::Ridge) {
+        for p in &r.points {
+            let x = x_of(*p, n).abs();
+            assert!((x - 3f32.sqrt() * sigma).abs() < 2.0, "a ridge at |x| = {x}, not at √3σ");
+        }
+    }
+}
+
+#[test]
+fn bumps_and_a_sphere_give_what_their_shapes_have() {
+    let n = 384;
+    // Isotropic bump: nothing crosses the summit's centre.
+    let s = 40.0;
+    let bump = height_field(n, |p| {
+        let e = (-p.length_squared() / (2.0 * s * s)).exp();
+        (40.0 * e, -40.0 * e * p / (s * s))
+    });
+    for l in feature_lines(&bump, 0.005) {
+        assert!(
+            l.points.iter().all(|p| (*p - Vec2::splat(n as f32 / 2.0)).length() > 6.0),
+            "{:?} crosses the summit",
+            l.kind
+        );
+    }
+    // Elongated along y: one ridge along the crest (x = 0).
+    let (sx, sy) = (25.0, 120.0);
+    let ridge = height_field(n, |p| {
+        let e = (-p.x * p.x / (2.0 * sx * sx) - p.y * p.y / (2.0 * sy * sy)).exp();
+        (40.0 * e, Vec2::new(-40.0 * e * p.x / (sx * sx), -40.0 * e * p.y / (sy * sy)))
+    });
+    let lines = feature_lines(&ridge, 0.005);
+    let crest: Vec<&Polyline> = lines
+        .iter()
+        .filter(|l| l.kind == LineKind::Ridge && l.points.iter().all(|p| x_of(*p, n).abs() < 1.5))
+        .collect();
+    assert_eq!(
+        crest.len(),
+        1,
+        "one ridge along the crest: {:?}",
+        lines.iter().map(|l| (l.kind, l.points.first())).collect::<Vec<_>>()
+    );
+    assert!(crest[0].length() > 100.0, "crest {} px", crest[0].length());
+    // A sphere: |κ| grows monotonically to the rim, no interior extremum.
+    let lines = feature_lines(&sphere(n, n, 150.0), 0.005);
+    assert!(lines.is_empty(), "a sphere has no ridges or valleys: {} lines", lines.len());
+}
+
+#[test]
+fn twice_the_size_gives_the_same_lines_scaled() {
+    let lines_at = |n: u32| {
+        let k = n as f32 / 256.0;
+        let gb = groove(n, 30.0 * k, 20.0 * k);
+        let mut l: Vec<Polyline> =
+            feature_lines(&gb, 0.005).into_iter().filter(|l| l.kind == LineKind::Valley).collect();
+        l.iter_mut().for_each(|l| l.points.iter_mut().for_each(|p| *p /= k));
+        l
+    };
+    let (small, large) = (lines_at(256), lines_at(512));
+    assert_eq!((small.len(), large.len()), (1, 1));
+    let worst = large[0]
+        .points
+        .iter()
+        .map(|p| small[0].points.iter().map(|q| q.distance(*p)).fold(f32::MAX, f32::min))
+        .filter(|_| true)
+        .fold(0.0, f32::max);
+    // Near the ends the pruning differs by a pixel or two; along the line within 1 px.
+    assert!(worst < 3.0, "{worst} px apart");
+    let mid = large[0].points.iter().filter(|p| (p.y - 128.0).abs() < 100.0);
+    let mid_worst = mid
+        .map(|p| small[0].points.iter().map(|q| (q.x - p.x).abs()).fold(f32::MAX, f32::min))
+        .fold(0.0, f32::max);
+    assert!(mid_worst < 1.0, "{mid_worst} px apart across the line");
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn real_meshes_give_strokes_not_fragments_and_svg_groups_per_kind() {
+    use lightwarp::{pipeline, Input, Settings};
+    let mut s = Settings::default();
+    s.image.size = lightwarp::settings::Size(480, 360);
+    s.lines.enabled = lightwarp::lines::LineKinds::of(&LineKind::ALL);
+    for e in engines() {
+        for model in [data("bunny.obj"), data("fandisk.obj")] {
+            let view = s.view(&Input::Mesh(model.clone()), None, None).unwrap();
+            let frame = pipeline::lines_frame(e, &view).unwrap();
+            let features =
+                frame.lines.iter().filter(|l| !matches!(l.kind, LineKind::Silhouette | LineKind::Crease));
+            let (all, short) = features.fold((0, 0), |(a, b), l| (a + 1, b + usize::from(l.length() < 10.0)));
+            assert!(all > 0, "{}: feature lines found", model.display());
+            assert!(short * 20 <= all, "{}: {short} of {all} feature lines under 10 px", model.display());
+        }
+    }
+    // A coarser descriptor gives fewer, longer lines (Figure 6's behaviour, for lines).
+    for e in engines() {
+        let stats = |scale: f32| {
+            let mut s = s.clone();
+            s.analysis.scale = scale;
+            let view = s.view(&Input::BuiltIn, None, None).unwrap();
+            let lines = pipeline::lines_frame(e, &view).unwrap().lines;
+            let inner: Vec<f32> = lines
+                .iter()
+                .filter(|l| matches!(l.kind, LineKind::Ridge | LineKind::Valley))
+                .map(Polyline::length)
+                .collect();
+            (inner.len(), inner.iter().sum::<f32>() / inner.len().max(1) as f32)
+        };
+        let ((fine_n, fine_len), (coarse_n, coarse_len)) = (stats(0.005), stats(0.02));
+        assert!(
+            coarse_n * 2 < fine_n && coarse_len > fine_len,
+            "fine {fine_n} × {fine_len} px, coarse {coarse_n} × {coarse_len} px"
+        );
+    }
+    let lines = feature_lines(&groove(256, 30.0, 20.0), 0.005);
+    let doc = lightwarp::lines::svg::document(&lines, &Default::default(), 256, 256, None, "");
+    assert!(
+        doc.contains(r#"<g id="valleys""#) && !doc.contains(r#"<g id="suggestive""#),
+        "one group per kind present"
+    );
+}
