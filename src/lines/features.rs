@@ -62,9 +62,8 @@ const ANISOTROPY: f32 = 0.2;
 /// along (axial, image axes, y down), the kind a crossing there would be, and the value a
 /// crossing must exceed (already compared with the threshold: `None` below it).
 struct Field {
-    g: Vec<f32>,
-    dir: Vec<Vec2>,
-    kind: Vec<Option<LineKind>>,
+    /// (g, direction, kind) per pixel, together: one pass writes them.
+    px: Vec<(f32, Vec2, Option<LineKind>)>,
     /// Maxima (ridges, valleys) or minima (suggestive contours) of the underlying value.
     maxima: bool,
 }
@@ -145,13 +144,7 @@ fn curvature_field(gb: &GBuffer, desc: &Descriptor, p: &FeatureParams, interior:
         };
         (gradient(&mag, w, i).dot(d), d, kind)
     };
-    let all: Vec<(f32, Vec2, Option<LineKind>)> = (0..n).into_par_iter().map(texel).collect();
-    Field {
-        g: all.iter().map(|t| t.0).collect(),
-        dir: all.iter().map(|t| t.1).collect(),
-        kind: all.iter().map(|t| t.2).collect(),
-        maxima: true,
-    }
+    Field { px: (0..n).into_par_iter().map(texel).collect(), maxima: true }
 }
 
 fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool]) -> Field {
@@ -172,32 +165,26 @@ fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool]) -> Field
         let d = Vec2::from_angle(0.5 * (2.0 * xy).atan2(xx - yy));
         (gradient(&nz, w, i).dot(d), d, Some(LineKind::Suggestive))
     };
-    let all: Vec<(f32, Vec2, Option<LineKind>)> = (0..nz.len()).into_par_iter().map(texel).collect();
-    Field {
-        g: all.iter().map(|t| t.0).collect(),
-        dir: all.iter().map(|t| t.1).collect(),
-        kind: all.iter().map(|t| t.2).collect(),
-        maxima: false,
-    }
+    Field { px: (0..nz.len()).into_par_iter().map(texel).collect(), maxima: false }
 }
 
 /// Where `g` crosses zero between pixels `a` and `b` (`step` from a to b), as the fraction
 /// of the way, if that crossing is an extremum of the kind the field wants.
 fn crossing(f: &Field, a: usize, b: usize, step: Vec2) -> Option<(f32, LineKind)> {
-    let kind = f.kind[a]?;
-    if f.kind[b] != Some(kind) {
+    let ((ga, da, ka), (gb, db, kb)) = (f.px[a], f.px[b]);
+    let kind = ka?;
+    if kb != Some(kind) {
         return None;
     }
-    let (da, db) = (f.dir[a], f.dir[b]);
     // Directions are axial: g is odd in the direction, so b's is read along a's.
-    let gb = if da.dot(db) < 0.0 { -f.g[b] } else { f.g[b] };
+    let gb = if da.dot(db) < 0.0 { -gb } else { gb };
     let along = da.dot(step);
     if along.abs() < 0.2 {
         return None;
     }
     // A maximum: g falls through zero moving along +dir (a minimum: it rises).
     let s = along.signum() * if f.maxima { 1.0 } else { -1.0 };
-    (f.g[a] * s > 0.0 && gb * s < 0.0).then(|| (f.g[a] / (f.g[a] - gb), kind))
+    (ga * s > 0.0 && gb * s < 0.0).then(|| (ga / (ga - gb), kind))
 }
 
 /// The lines of one field: crossings on pixel sides, joined inside each 2x2 cell, chained.
@@ -209,7 +196,7 @@ fn lines_of(f: &Field, gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
     // Only pixels of some kind can start a crossing: a sparse list, then a map by side.
     let found: Vec<(u32, Vec2, LineKind)> = (0..w * h)
         .into_par_iter()
-        .filter(|&i| f.kind[i].is_some())
+        .filter(|&i| f.px[i].2.is_some())
         .flat_map_iter(|i| {
             let (x, y) = (i % w, i / w);
             let right = (x + 1 < w).then(|| (2 * i, i + 1, Vec2::X));
