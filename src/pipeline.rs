@@ -408,12 +408,9 @@ impl ViewSpec {
             vec![]
         };
         let features = FeatureParams {
-            ridges: kinds.has(LineKind::Ridge),
-            valleys: kinds.has(LineKind::Valley),
-            suggestive: kinds.has(LineKind::Suggestive),
             // One and a half times the diffusion's blur radius, in the G-buffer's pixels.
             margin: 1.5 * self.analysis.scale * gb.height as f32,
-            ..self.lines.features
+            ..self.lines.features.for_kinds(kinds)
         };
         if let (true, Some(desc)) = (features.any(), desc) {
             found.splice(0..0, lines::features::extract(gb, desc, &features, &params));
@@ -423,7 +420,12 @@ impl ViewSpec {
 
     /// Whether the lines need the descriptor.
     fn lines_need_descriptor(&self) -> bool {
-        [LineKind::Ridge, LineKind::Valley, LineKind::Suggestive].iter().any(|k| self.lines.kinds.has(*k))
+        self.lines.features.for_kinds(self.lines.kinds).any()
+    }
+
+    /// The picture as written: hatching, then the lines, then the legend.
+    fn composed(&self, picture: RgbaImage, lines: &[Polyline], decor: &Decor) -> RgbaImage {
+        decor.over(self.overlay(decor.under(picture), lines))
     }
 
     /// Strokes the lines over `picture` when asked to.
@@ -451,8 +453,7 @@ impl ViewSpec {
             let doc = svg::document(lines, &self.lines.style, w, h, Some(&png), &decor.svg());
             files.push((output, doc.into_bytes()));
         } else {
-            let picture = decor.over(self.overlay(decor.under(picture), lines));
-            files.push((output, export::encode_png(output, &picture)?));
+            files.push((output, export::encode_png(output, &self.composed(picture, lines, decor))?));
         }
         if let Some(path) = &self.lines.svg {
             files
@@ -562,7 +563,7 @@ impl Frame {
     /// The picture as `render` and `curvature` write it: lines stroked in when the view
     /// asks, unwarped | warped side by side for `compare`.
     pub fn finished(&self, view: &ViewSpec) -> RgbaImage {
-        let picture = self.decor.over(view.overlay(self.decor.under(self.picture.clone()), &self.lines));
+        let picture = view.composed(self.picture.clone(), &self.lines, &self.decor);
         match &self.unwarped {
             Some(u) => shaded::side_by_side(&view.overlay(u.clone(), &self.lines), &picture),
             None => picture,

@@ -49,6 +49,16 @@ impl Default for FeatureParams {
 }
 
 impl FeatureParams {
+    /// These thresholds with the kinds `kinds` asks for.
+    pub fn for_kinds(self, kinds: super::LineKinds) -> FeatureParams {
+        FeatureParams {
+            ridges: kinds.has(LineKind::Ridge),
+            valleys: kinds.has(LineKind::Valley),
+            suggestive: kinds.has(LineKind::Suggestive),
+            ..self
+        }
+    }
+
     /// Whether any kind is asked for.
     pub fn any(&self) -> bool {
         self.ridges || self.valleys || self.suggestive

@@ -139,11 +139,8 @@ impl Colormap {
             MapKind::Cyclic => t.rem_euclid(1.0),
         };
         match self.points {
-            Points::LinearRgb(p) => lerp_stops(p, u),
-            Points::Oklch(p) => {
-                let lab: Vec<[f32; 3]> = p.iter().map(|&c| oklch_to_oklab(c)).collect();
-                oklab_to_linear_srgb(lerp_stops(&lab, u))
-            }
+            Points::LinearRgb(p) => lerp_stops(p, u, |c| c),
+            Points::Oklch(p) => oklab_to_linear_srgb(lerp_stops(p, u, oklch_to_oklab)),
         }
     }
 
@@ -195,12 +192,14 @@ impl Lut {
     }
 }
 
-/// Piecewise-linear interpolation of evenly spaced stops at u in [0, 1].
-fn lerp_stops(stops: &[[f32; 3]], u: f32) -> [f32; 3] {
+/// Piecewise-linear interpolation of evenly spaced stops at u in [0, 1], each stop taken
+/// through `space` first (only the two around u).
+fn lerp_stops(stops: &[[f32; 3]], u: f32, space: impl Fn([f32; 3]) -> [f32; 3]) -> [f32; 3] {
     let x = u * (stops.len() - 1) as f32;
     let k = (x.floor() as usize).min(stops.len() - 2);
     let f = x - k as f32;
-    std::array::from_fn(|c| stops[k][c] * (1.0 - f) + stops[k + 1][c] * f)
+    let (a, b) = (space(stops[k]), space(stops[k + 1]));
+    std::array::from_fn(|c| a[c] * (1.0 - f) + b[c] * f)
 }
 
 /// OKLCh (L, C, h in degrees) to OKLab.
