@@ -195,9 +195,14 @@ pub fn encode_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec
 /// kv, H (per image height, concave positive), and ux, uy: the direction of ku in image
 /// axes, x right and y *down* like the rows of the picture.
 pub fn encode_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<Vec<u8>> {
+    encode_exr(path, gb.width, gb.height, raw_channels(gb, desc))
+}
+
+/// The raw EXR's channels by name (see [`encode_raw`]), rows downwards, one value a pixel.
+pub fn raw_channels(gb: &GBuffer, desc: &Descriptor) -> Vec<(&'static str, Vec<f32>)> {
     let n = gb.texels.len();
     let col = |f: &dyn Fn(usize) -> f32| (0..n).map(f).collect::<Vec<f32>>();
-    let channels = vec![
+    vec![
         ("depth", col(&|i| gb.texels[i][3])),
         ("nx", col(&|i| gb.texels[i][0])),
         ("ny", col(&|i| gb.texels[i][1])),
@@ -210,8 +215,7 @@ pub fn encode_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<Vec<u8
         ("ux", col(&|i| desc.u(i).x)),
         ("uy", col(&|i| -desc.u(i).y)),
         ("H", col(&|i| desc.mean(i))),
-    ];
-    encode_exr(path, gb.width, gb.height, channels)
+    ]
 }
 
 #[cfg(test)]

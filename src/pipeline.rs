@@ -110,6 +110,17 @@ pub enum Input {
 }
 
 impl Input {
+    /// What one path names, for front ends that take a single path: a picture (PNG, WebP or
+    /// EXR) is a normal image with no companions, anything else a mesh file.
+    pub fn from_path(path: &Path) -> Input {
+        match extension(path).as_str() {
+            "png" | "webp" | "exr" => {
+                Input::NormalImage { normals: path.to_path_buf(), mask: None, albedo: None, depth: None }
+            }
+            _ => Input::Mesh(path.to_path_buf()),
+        }
+    }
+
     /// The files the input reads (no output may replace them).
     fn files(&self) -> Vec<&Path> {
         match self {
@@ -449,17 +460,33 @@ impl ViewSpec {
         let (w, h) = picture.dimensions();
         let mut files = Vec::new();
         if extension(output) == "svg" {
-            let png = export::encode_png(output, &picture)?;
-            let doc = svg::document(lines, &self.lines.style, w, h, Some(&png), &decor.svg());
-            files.push((output, doc.into_bytes()));
+            files.push((output, self.svg(Some(&picture), lines, decor, (w, h))?.into_bytes()));
         } else {
             files.push((output, export::encode_png(output, &self.composed(picture, lines, decor))?));
         }
         if let Some(path) = &self.lines.svg {
-            files
-                .push((path.as_path(), svg::document(lines, &self.lines.style, w, h, None, "").into_bytes()));
+            files.push((path.as_path(), self.svg(None, lines, decor, (w, h))?.into_bytes()));
         }
         Ok(files)
+    }
+
+    /// An SVG document of `size`: `picture` embedded as PNG under the lines and the decor's
+    /// hatching and legend, or the lines alone.
+    fn svg(
+        &self,
+        picture: Option<&RgbaImage>,
+        lines: &[Polyline],
+        decor: &Decor,
+        size: (u32, u32),
+    ) -> Result<String> {
+        let style = &self.lines.style;
+        Ok(match picture {
+            Some(p) => {
+                let png = export::encode_png(Path::new("<svg picture>"), p)?;
+                svg::document(lines, style, size.0, size.1, Some(&png), &decor.svg())
+            }
+            None => svg::document(lines, style, size.0, size.1, None, ""),
+        })
     }
 
     /// Whether any output needs the lines.
@@ -517,6 +544,8 @@ impl ViewSpec {
 /// A frame in memory: what a job makes before anything is written.
 #[derive(Clone, Debug)]
 pub struct Frame {
+    /// The verb that made it (render, curvature or lines).
+    pub verb: crate::Verb,
     /// The picture at the output size, sRGB8 RGBA, lines not stroked in
     /// ([`Frame::finished`] strokes them as the view asks).
     pub picture: RgbaImage,
@@ -548,8 +577,9 @@ pub struct Extras {
 }
 
 impl Frame {
-    fn new(picture: RgbaImage, lines: Vec<Polyline>) -> Frame {
+    fn new(verb: crate::Verb, picture: RgbaImage, lines: Vec<Polyline>) -> Frame {
         Frame {
+            verb,
             picture,
             unwarped: None,
             radiance: None,
@@ -571,6 +601,15 @@ impl Frame {
     }
 }
 
+impl Frame {
+    /// The frame as the CLI writes it to an `.svg` file: the picture embedded under its
+    /// lines, hatching and legend, or, for a lines-only frame, the lines alone.
+    pub fn svg(&self, view: &ViewSpec) -> Result<String> {
+        let picture = (self.verb != crate::Verb::Lines).then_some(&self.picture);
+        view.svg(picture, &self.lines, &self.decor, self.picture.dimensions())
+    }
+}
+
 /// A curvature illustration in memory: rendered at `supersample`² samples per pixel and
 /// filtered down; the descriptor, when asked, at the output size itself.
 pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> Result<Frame> {
@@ -582,7 +621,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let style = CurvatureStyle { background: v.background, ..job.style };
     let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
     let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb, Some(&a.desc)) } else { vec![] };
-    let mut frame = Frame::new(picture, lines);
+    let mut frame = Frame::new(crate::Verb::Curvature, picture, lines);
     frame.decor = curvature::decor(&a.desc, &a.gb, &style, k);
     if extras.descriptor {
         let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
@@ -679,7 +718,7 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
         }
     };
     let values = radiance(job.alpha, job.gamma)?;
-    let mut frame = Frame::new(picture(&values)?, lines);
+    let mut frame = Frame::new(crate::Verb::Render, picture(&values)?, lines);
     if extras.radiance {
         frame.radiance = Some(shaded::downsample_radiance(&values, &a.gb, k));
     }
@@ -768,7 +807,7 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
         v.find_lines(&v.gbuffer(engine, &subject, v.supersample)?.2, None)
     };
     let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
-    Ok(Frame::new(stroke::draw_over(&canvas, &lines, &v.lines.style), lines))
+    Ok(Frame::new(crate::Verb::Lines, stroke::draw_over(&canvas, &lines, &v.lines.style), lines))
 }
 
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.
@@ -777,9 +816,8 @@ pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
     check_outputs(crate::Verb::Lines, v, None, output, None)?;
     v.check_params(engine)?;
     let frame = lines_frame(engine, v)?;
-    let (w, h) = v.size;
     let files = if extension(output) == "svg" {
-        vec![(output, svg::document(&frame.lines, &v.lines.style, w, h, None, "").into_bytes())]
+        vec![(output, frame.svg(v)?.into_bytes())]
     } else {
         vec![(output, export::encode_png(output, &frame.picture)?)]
     };

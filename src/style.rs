@@ -23,6 +23,15 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("technical", include_str!("../styles/technical.toml")),
 ];
 
+/// The verb a style runs under `typed`: a `render` with a preset for another verb
+/// (curvature, lines) runs that verb; any other verb applies what of the style applies.
+pub fn verb_for(typed: Verb, preset: Option<&Preset>) -> Verb {
+    match preset {
+        Some(p) if typed == Verb::Render => p.verb,
+        _ => typed,
+    }
+}
+
 /// A loaded preset.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Preset {

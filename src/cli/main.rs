@@ -128,15 +128,6 @@ fn run(cli: &Cli, m: &ArgMatches) -> Result<()> {
     }
 }
 
-/// The verb a style runs under `typed`: a `render` with a preset for another verb
-/// (curvature, lines) runs that verb; any other verb applies what of the style applies.
-fn effective_verb(typed: Verb, preset: Option<&style::Preset>) -> Verb {
-    match preset {
-        Some(p) if typed == Verb::Render => p.verb,
-        _ => typed,
-    }
-}
-
 /// The typed settings flags that `verb` uses; the others are named once and ignored.
 fn flags_for(m: &ArgMatches, verb: Verb) -> Vec<(&'static lightwarp::settings::Declared, String)> {
     let (used, unused): (Vec<_>, Vec<_>) = args::typed_flags(m).into_iter().partition(|(o, _)| verb.uses(o));
@@ -159,7 +150,7 @@ fn view_verb(
     raw: Option<&PathBuf>,
 ) -> Result<()> {
     let preset = view.style.as_deref().map(style::load).transpose()?;
-    let verb = effective_verb(typed, preset.as_ref());
+    let verb = style::verb_for(typed, preset.as_ref());
     if raw.is_some() && verb != Verb::Curvature {
         return Err(lightwarp::Error::Invalid(format!(
             "--raw needs a curvature view, not `{}`",

@@ -149,47 +149,55 @@ impl NormalImage {
         let path = &spec.normals;
         let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
-        let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
-        let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(img.to_rgba32f().as_raw());
-        if raw.par_iter().any(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(Error::input(path, "the normal image holds NaN or infinite values"));
-        }
-        let encoding = match spec.encoding {
-            NormalEncoding::Auto => guess_encoding(&raw, is_float),
-            e => e,
+        let pixels = Pixels {
+            width,
+            height,
+            raw: bytemuck::pod_collect_to_vec(img.to_rgba32f().as_raw()),
+            is_float: matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F),
+            has_alpha: img.color().has_alpha(),
         };
-        let mut decoded: Vec<Vec3> =
-            raw.par_iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
-        let (mask, mask_source) = match &spec.mask {
-            Some(m) => (read_mask(m, width, height)?, "the mask image"),
-            None => auto_mask(&raw, &decoded, img.color().has_alpha(), width, height),
-        };
-        let green = match spec.green {
-            GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
-            g => g,
-        };
-        if green == GreenAxis::Down {
-            decoded.par_iter_mut().for_each(|n| n.y = -n.y);
-        }
+        let mask = spec.mask.as_deref().map(|m| read_mask(m, width, height)).transpose()?;
         let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
-        let normals = decoded
-            .par_iter()
-            .enumerate()
-            .map(|(i, n)| {
-                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
-                // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
-                on.then(|| n.try_normalize()).flatten()
-            })
-            .collect::<Vec<_>>();
-        if normals.iter().all(Option::is_none) {
-            if let (Some(d), true) = (&spec.depth, mask.iter().any(|&m| m)) {
-                let why = format!("no depth is positive inside the mask (from {mask_source}); depth 0 or less is background");
-                return Err(Error::input(d, why));
-            }
-            return Err(Error::input(path, format!("no pixel is surface (mask from {mask_source})")));
-        }
         let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
-        Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
+        let named = Named { normals: path, depth: spec.depth.as_deref() };
+        pixels.decode(&named, (spec.encoding, spec.green), mask, depth, albedo)
+    }
+
+    /// A normal image from colour values in memory, read as a file's pixels are (`raw`: RGBA
+    /// per pixel in [0, 1] for integer pictures, as written for float ones; `is_float` and
+    /// `has_alpha` as the file would say), with optional companions already decoded.
+    pub fn from_pixels(
+        pixels: Pixels,
+        encoding: NormalEncoding,
+        green: GreenAxis,
+        mask: Option<Vec<bool>>,
+        depth: Option<Vec<f32>>,
+        albedo: Option<Vec<Vec3>>,
+    ) -> Result<NormalImage> {
+        let (w, h) = (pixels.width, pixels.height);
+        let source = Path::new("<normal image in memory>");
+        let depth_source = Path::new("<depth in memory>");
+        let n = pixels.raw.len();
+        let counts = [("mask", mask.as_ref().map(Vec::len)), ("depth", depth.as_ref().map(Vec::len))];
+        let counts = counts.into_iter().chain([("albedo", albedo.as_ref().map(Vec::len))]);
+        if w == 0 || h == 0 || n != w as usize * h as usize {
+            return Err(Error::input(source, format!("{n} pixels for a {w}x{h} image")));
+        }
+        for (what, len) in counts {
+            if let Some(len) = len.filter(|&len| len != n) {
+                return Err(Error::input(source, format!("the {what} has {len} pixels, the normals {n}")));
+            }
+        }
+        if let Some(i) = depth.as_ref().and_then(|d| d.iter().position(|v| !v.is_finite())) {
+            let d = depth.as_ref().map_or(0.0, |d| d[i]);
+            let at = (i as u32 % w, i as u32 / w);
+            return Err(Error::input(
+                depth_source,
+                format!("the depth holds {d} at pixel ({}, {})", at.0, at.1),
+            ));
+        }
+        let named = Named { normals: source, depth: depth.as_ref().map(|_| depth_source) };
+        pixels.decode(&named, (encoding, green), mask, depth, albedo)
     }
 
     /// The orthographic front camera of the image at `scale` times its size.
@@ -244,6 +252,82 @@ impl NormalImage {
             }
         }
         (cover >= 0.5).then(|| Some((n.try_normalize()?, d / cover, c / cover))).flatten()
+    }
+}
+
+/// A normal image's colour values before decoding, as a file or an array holds them.
+#[derive(Clone, Debug)]
+pub struct Pixels {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// RGBA per pixel, rows downwards: in [0, 1] for integer pictures (value / maximum).
+    pub raw: Vec<[f32; 4]>,
+    /// Whether the values are floats (signed normals are only guessed for floats).
+    pub is_float: bool,
+    /// Whether the fourth value is an alpha channel (one of the mask's sources).
+    pub has_alpha: bool,
+}
+
+/// What errors name: the normals' source and the depth's.
+struct Named<'a> {
+    normals: &'a Path,
+    depth: Option<&'a Path>,
+}
+
+impl Pixels {
+    /// Decodes the values (encoding and green guessed when `Auto`), finds the mask when none
+    /// is given and keeps the surface: inside the mask, with positive depth when depth is given.
+    fn decode(
+        self,
+        named: &Named,
+        (encoding, green): (NormalEncoding, GreenAxis),
+        mask: Option<Vec<bool>>,
+        depth: Option<Vec<f32>>,
+        albedo: Option<Vec<Vec3>>,
+    ) -> Result<NormalImage> {
+        let Pixels { width, height, raw, is_float, has_alpha } = self;
+        if raw.par_iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(Error::input(named.normals, "the normal image holds NaN or infinite values"));
+        }
+        let encoding = match encoding {
+            NormalEncoding::Auto => guess_encoding(&raw, is_float),
+            e => e,
+        };
+        let mut decoded: Vec<Vec3> =
+            raw.par_iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
+        let (mask, mask_source) = match mask {
+            Some(m) => (m, "the mask image"),
+            None => auto_mask(&raw, &decoded, has_alpha, width, height),
+        };
+        let green = match green {
+            GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
+            g => g,
+        };
+        if green == GreenAxis::Down {
+            decoded.par_iter_mut().for_each(|n| n.y = -n.y);
+        }
+        let normals = decoded
+            .par_iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
+                // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
+                on.then(|| n.try_normalize()).flatten()
+            })
+            .collect::<Vec<_>>();
+        if normals.iter().all(Option::is_none) {
+            if let (Some(d), true) = (named.depth, mask.iter().any(|&m| m)) {
+                let why = format!("no depth is positive inside the mask (from {mask_source}); depth 0 or less is background");
+                return Err(Error::input(d, why));
+            }
+            return Err(Error::input(
+                named.normals,
+                format!("no pixel is surface (mask from {mask_source})"),
+            ));
+        }
+        Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
     }
 }
 
@@ -449,19 +533,21 @@ fn read_albedo(path: &Path, w: u32, h: u32) -> Result<Vec<Vec3>> {
     let img = crate::picture::read(path, "albedo image")?;
     check_size(path, "albedo", (img.width(), img.height()), (w, h))?;
     let float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
-    Ok(img
-        .to_rgb32f()
-        .pixels()
-        .map(|p| {
-            let c = Vec3::from(p.0).clamp(Vec3::ZERO, Vec3::ONE);
-            // Integer pictures are sRGB; float files are linear already.
-            if float {
-                c
-            } else {
-                c.map(crate::color::srgb_to_linear)
-            }
-        })
-        .collect())
+    Ok(albedo_from(img.to_rgb32f().pixels().map(|p| p.0), float))
+}
+
+/// Base colours from RGB values in [0, 1], clamped: integer pictures are sRGB, so they are
+/// made linear unless `linear` (float files are linear already).
+pub fn albedo_from(rgb: impl Iterator<Item = [f32; 3]>, linear: bool) -> Vec<Vec3> {
+    rgb.map(|p| {
+        let c = Vec3::from(p).clamp(Vec3::ZERO, Vec3::ONE);
+        if linear {
+            c
+        } else {
+            c.map(crate::color::srgb_to_linear)
+        }
+    })
+    .collect()
 }
 
 fn read_depth(path: &Path, w: u32, h: u32) -> Result<Vec<f32>> {
