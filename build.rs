@@ -17,7 +17,9 @@ fn main() {
         println!("cargo::rerun-if-env-changed={var}");
     }
     for dir in VULKAN_DIRS.iter().chain(&EGL_DIRS) {
-        println!("cargo::rerun-if-changed={dir}");
+        if let Some(watched) = watched(dir) {
+            println!("cargo::rerun-if-changed={}", watched.display());
+        }
     }
     let required = std::env::var_os("LIGHTWARP_REQUIRE_GPU").is_some_and(|v| v != "0");
     if required || !cfg!(target_os = "linux") || vulkan() || gl() {
@@ -32,6 +34,14 @@ fn main() {
 const VULKAN_DIRS: [&str; 3] =
     ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d"];
 const EGL_DIRS: [&str; 2] = ["/usr/share/glvnd/egl_vendor.d", "/etc/glvnd/egl_vendor.d"];
+
+/// What to watch for a driver folder: the folder, or where it would appear. A missing path
+/// must not be named (cargo then reruns the script and rebuilds the crate on every build),
+/// nor a broad folder such as /etc or /usr/share; a driver installed where nothing was
+/// watched is seen after `cargo clean -p lightwarp`.
+fn watched(dir: &str) -> Option<&Path> {
+    Path::new(dir).ancestors().find(|p| p.is_dir()).filter(|p| p.components().count() > 3)
+}
 
 /// Whether `dir` holds a `.json` manifest.
 fn has_manifest(dir: &str) -> bool {
