@@ -12,6 +12,7 @@ use std::path::Path;
 
 fn main() {
     userns();
+    xvfb();
     println!("cargo::rustc-check-cfg=cfg(lightwarp_no_gpu)");
     for var in ["LIGHTWARP_REQUIRE_GPU", "VK_ICD_FILENAMES", "VK_DRIVER_FILES", "WGPU_BACKEND"] {
         println!("cargo::rerun-if-env-changed={var}");
@@ -64,6 +65,17 @@ fn gl() -> bool {
     let dri =
         ["/usr/lib/x86_64-linux-gnu/dri", "/usr/lib/aarch64-linux-gnu/dri", "/usr/lib64/dri", "/usr/lib/dri"];
     EGL_DIRS.iter().any(|d| has_manifest(d)) && dri.iter().any(|d| Path::new(d).is_dir())
+}
+
+/// Sets `lightwarp_no_xvfb` where no `xvfb-run` is installed (the viewer's window tests
+/// need a display server), unless LIGHTWARP_REQUIRE_GPU asks every test to run.
+fn xvfb() {
+    println!("cargo::rustc-check-cfg=cfg(lightwarp_no_xvfb)");
+    let required = std::env::var_os("LIGHTWARP_REQUIRE_GPU").is_some_and(|v| v != "0");
+    if !required && !Path::new("/usr/bin/xvfb-run").is_file() {
+        println!("cargo::rustc-cfg=lightwarp_no_xvfb");
+        println!("cargo::warning=no xvfb-run: the viewer's window tests are ignored (apt-get install xvfb)");
+    }
 }
 
 /// Sets `lightwarp_no_userns` unless `unshare` can make a user and mount namespace here.

@@ -18,6 +18,9 @@
 //! 7. [`view`]: pictures of the descriptor (the curvature view) and of the radiance;
 //! 8. [`export`]: PNG, SVG and float EXR, written atomically.
 //!
+//! Front ends: the `lightwarp` CLI, `viewer` (a window, feature `viewer`), and the Python
+//! package in `python/`.
+//!
 //! [`settings`] declares every option once; [`style`] reads presets into settings;
 //! [`pipeline`] runs whole jobs; [`batch`] runs many.
 //!
@@ -45,6 +48,8 @@ pub mod shading;
 pub mod style;
 pub mod stylize;
 pub mod view;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 pub mod warping;
 
 pub use analysis::{AnalysisParams, Descriptor, Importance};

@@ -429,6 +429,14 @@ impl ViewSpec {
         stroke::scaled(found, 1.0 / k)
     }
 
+    /// The lines of an analysed view when the view draws them or `extras` asks.
+    fn lines_if(&self, extras: Extras, a: &Analysed, timings: &mut Timings) -> Vec<Polyline> {
+        match extras.lines || self.lines.draw {
+            true => timings.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
+            false => vec![],
+        }
+    }
+
     /// Whether the lines need the descriptor.
     fn lines_need_descriptor(&self) -> bool {
         self.lines.features.for_kinds(self.lines.kinds).any()
@@ -501,6 +509,7 @@ impl ViewSpec {
         engine: &Engine,
         subject: &Subject,
         scale: u32,
+        timings: &mut Timings,
     ) -> Result<(Camera, GpuGBuffer, GBuffer, Placement)> {
         let (w, h) = (self.size.0 * scale, self.size.1 * scale);
         let t = std::time::Instant::now();
@@ -517,13 +526,19 @@ impl ViewSpec {
                 (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb, Placement::IDENTITY)
             }
         };
-        log::info!("gbuffer {w}x{h}: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        timings.add("gbuffer", t);
         Ok(out)
     }
 
     /// G-buffer and descriptor at `scale` times the output size.
-    fn analyse(&self, engine: &Engine, subject: &Subject, scale: u32) -> Result<Analysed> {
-        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale)?;
+    fn analyse(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        scale: u32,
+        timings: &mut Timings,
+    ) -> Result<Analysed> {
+        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale, timings)?;
         let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
@@ -536,8 +551,35 @@ impl ViewSpec {
                 (g.download(&engine.gpu)?, g.curv)
             }
         };
-        log::info!("analysis ({:?}): {:.1} ms", self.device.resolve(engine), t.elapsed().as_secs_f64() * 1e3);
+        timings.add("analysis", t);
         Ok(Analysed { gpu_gb, gb, desc, curv, camera, placement })
+    }
+}
+
+/// Wall time of each stage of a frame, in milliseconds, in the order the stages ran (a
+/// stage that ran twice, as the unwarped picture of a comparison, is listed twice).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Timings(pub Vec<(&'static str, f64)>);
+
+impl Timings {
+    /// Records `stage` as having run since `since` (and logs it at -v).
+    fn add(&mut self, stage: &'static str, since: std::time::Instant) {
+        let ms = since.elapsed().as_secs_f64() * 1e3;
+        log::info!("{stage}: {ms:.1} ms");
+        self.0.push((stage, ms));
+    }
+
+    /// Runs `f` as `stage`.
+    fn time<T>(&mut self, stage: &'static str, f: impl FnOnce() -> T) -> T {
+        let t = std::time::Instant::now();
+        let out = f();
+        self.add(stage, t);
+        out
+    }
+
+    /// The sum over the stages.
+    pub fn total(&self) -> f64 {
+        self.0.iter().map(|(_, ms)| ms).sum()
     }
 }
 
@@ -563,6 +605,8 @@ pub struct Frame {
     pub decor: Decor,
     /// Warnings for the user (clamped environment texels).
     pub warnings: Vec<String>,
+    /// Time per stage.
+    pub timings: Timings,
 }
 
 /// What a frame holds beyond its picture.
@@ -587,12 +631,16 @@ impl Frame {
             lines,
             decor: Decor::default(),
             warnings: vec![],
+            timings: Timings::default(),
         }
     }
 
     /// The picture as `render` and `curvature` write it: lines stroked in when the view
     /// asks, unwarped | warped side by side for `compare`.
     pub fn finished(&self, view: &ViewSpec) -> RgbaImage {
+        if self.verb == crate::Verb::Lines {
+            return self.picture.clone(); // already the strokes on the background
+        }
         let picture = view.composed(self.picture.clone(), &self.lines, &self.decor);
         match &self.unwarped {
             Some(u) => shaded::side_by_side(&view.overlay(u.clone(), &self.lines), &picture),
@@ -610,6 +658,43 @@ impl Frame {
     }
 }
 
+/// A frame of `verb` (render, curvature or lines) of `view` with `settings`, as every front
+/// end makes one.
+pub fn frame(
+    engine: &Engine,
+    verb: crate::Verb,
+    settings: &crate::Settings,
+    view: &ViewSpec,
+    extras: Extras,
+) -> Result<Frame> {
+    match verb {
+        crate::Verb::Render => render_frame(engine, &settings.render_job(view.clone())?, extras),
+        crate::Verb::Curvature => curvature_frame(engine, &settings.curvature_job(view.clone()), extras),
+        crate::Verb::Lines => lines_frame(engine, view),
+        crate::Verb::Quantize => Err(Error::Invalid("quantize makes no frame of a view".into())),
+    }
+}
+
+/// Runs `verb` on `view` with `settings` into its files (`raw`: a curvature view's float
+/// EXR), as the `render`, `curvature` and `lines` verbs do; returns warnings for the user.
+pub fn write(
+    engine: &Engine,
+    verb: crate::Verb,
+    settings: &crate::Settings,
+    view: ViewSpec,
+    output: &Path,
+    raw: Option<&Path>,
+) -> Result<Vec<String>> {
+    match verb {
+        crate::Verb::Curvature => {
+            curvature(engine, &settings.curvature_job(view), output, raw).map(|()| vec![])
+        }
+        crate::Verb::Render => render(engine, &settings.render_job(view)?, output),
+        crate::Verb::Lines => lines_only(engine, &view, output).map(|()| vec![]),
+        crate::Verb::Quantize => Err(Error::Invalid("quantize is not a view".into())),
+    }
+}
+
 /// A curvature illustration in memory: rendered at `supersample`² samples per pixel and
 /// filtered down; the descriptor, when asked, at the output size itself.
 pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> Result<Frame> {
@@ -617,16 +702,18 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let k = v.supersample;
-    let a = v.analyse(engine, &subject, k)?;
+    let mut timings = Timings::default();
+    let a = v.analyse(engine, &subject, k, &mut timings)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
-    let picture = view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k);
-    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb, Some(&a.desc)) } else { vec![] };
+    let picture = timings.time("view", || view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k));
+    let lines = v.lines_if(extras, &a, &mut timings);
     let mut frame = Frame::new(crate::Verb::Curvature, picture, lines);
-    frame.decor = curvature::decor(&a.desc, &a.gb, &style, k);
+    frame.decor = timings.time("view", || curvature::decor(&a.desc, &a.gb, &style, k));
     if extras.descriptor {
-        let a = if k == 1 { a } else { v.analyse(engine, &subject, 1)? };
+        let a = if k == 1 { a } else { v.analyse(engine, &subject, 1, &mut timings)? };
         frame.descriptor = Some((a.gb.in_model_units(&a.placement), a.desc));
     }
+    frame.timings = timings;
     Ok(frame)
 }
 
@@ -694,8 +781,9 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     })?;
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
-    let a = v.analyse(engine, &subject, k)?;
-    let lines = if extras.lines || v.lines.draw { v.find_lines(&a.gb, Some(&a.desc)) } else { vec![] };
+    let mut timings = Timings::default();
+    let a = v.analyse(engine, &subject, k, &mut timings)?;
+    let lines = v.lines_if(extras, &a, &mut timings);
     let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
         let params = ShadeParams::new(
             alpha,
@@ -717,15 +805,17 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
             None => Ok(picture),
         }
     };
-    let values = radiance(job.alpha, job.gamma)?;
-    let mut frame = Frame::new(crate::Verb::Render, picture(&values)?, lines);
+    let values = timings.time("shading", || radiance(job.alpha, job.gamma))?;
+    let mut frame = Frame::new(crate::Verb::Render, timings.time("stylize", || picture(&values))?, lines);
     if extras.radiance {
         frame.radiance = Some(shaded::downsample_radiance(&values, &a.gb, k));
     }
     if job.compare {
-        frame.unwarped = Some(picture(&radiance(0.0, 0.0)?)?);
+        let unwarped = timings.time("shading", || radiance(0.0, 0.0))?;
+        frame.unwarped = Some(timings.time("stylize", || picture(&unwarped))?);
     }
     frame.warnings = prepared_env.warnings.clone();
+    frame.timings = timings;
     Ok(frame)
 }
 
@@ -800,14 +890,19 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     v.check_params(engine)?;
     let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
+    let mut timings = Timings::default();
     let lines = if v.lines_need_descriptor() {
-        let a = v.analyse(engine, &subject, v.supersample)?;
-        v.find_lines(&a.gb, Some(&a.desc))
+        let a = v.analyse(engine, &subject, v.supersample, &mut timings)?;
+        timings.time("lines", || v.find_lines(&a.gb, Some(&a.desc)))
     } else {
-        v.find_lines(&v.gbuffer(engine, &subject, v.supersample)?.2, None)
+        let gb = v.gbuffer(engine, &subject, v.supersample, &mut timings)?.2;
+        timings.time("lines", || v.find_lines(&gb, None))
     };
     let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
-    Ok(Frame::new(crate::Verb::Lines, stroke::draw_over(&canvas, &lines, &v.lines.style), lines))
+    let picture = timings.time("lines", || stroke::draw_over(&canvas, &lines, &v.lines.style));
+    let mut frame = Frame::new(crate::Verb::Lines, picture, lines);
+    frame.timings = timings;
+    Ok(frame)
 }
 
 /// Lines only (the `lines` verb): silhouettes and creases on the background, as PNG or SVG.

@@ -169,3 +169,16 @@ fn a_model_frames_alike_at_any_scale_and_place() {
         assert!(covered > 100 && differing(&unit.picture, &far.picture) * 200 < covered);
     }
 }
+
+#[test]
+fn range_bounds_hold_at_f32_precision() {
+    // 0.1 as f32 is 0.100000001: the declared bound itself must be accepted.
+    let mut s = Settings::default();
+    for (key, bound) in [("analysis.scale", 0.1), ("lines.width", 0.01)] {
+        s.set(key, &toml::Value::Float(bound)).unwrap_or_else(|e| panic!("{key} = {bound}: {e}"));
+    }
+    let view = s.view(&Input::BuiltIn, None, None).unwrap();
+    assert!(view.analysis.check().is_ok(), "and the library's own check agrees");
+    let e = s.set("analysis.scale", &toml::Value::Float(0.1001)).unwrap_err().to_string();
+    assert!(e.contains("out of range (0 to 0.1)"), "{e}");
+}

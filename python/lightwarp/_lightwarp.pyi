@@ -112,7 +112,7 @@ class Renderer:
     def render(
         self,
         input: Input = None,
-        style: Optional[str] = None,
+        style: Optional[Path] = None,
         size: Optional[Size] = None,
         settings: Optional[Settings] = None,
     ) -> npt.NDArray[np.uint8]:
@@ -120,7 +120,7 @@ class Renderer:
     def curvature(
         self,
         input: Input = None,
-        style: Optional[str] = None,
+        style: Optional[Path] = None,
         size: Optional[Size] = None,
         settings: Optional[Settings] = None,
     ) -> dict:
@@ -130,7 +130,7 @@ class Renderer:
     def lines(
         self,
         input: Input = None,
-        style: Optional[str] = None,
+        style: Optional[Path] = None,
         size: Optional[Size] = None,
         settings: Optional[Settings] = None,
     ) -> list:
@@ -139,7 +139,7 @@ class Renderer:
         self,
         input: Input = None,
         verb: Literal["render", "curvature", "lines"] = "render",
-        style: Optional[str] = None,
+        style: Optional[Path] = None,
         size: Optional[Size] = None,
         settings: Optional[Settings] = None,
     ) -> Frame:

@@ -11,6 +11,32 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+/// `obj` through `numpy.asarray`, with its dtype's kind and item size; only numbers.
+fn as_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<(Bound<'py, PyUntypedArray>, u8, usize)> {
+    let np = obj.py().import("numpy")?;
+    let array =
+        np.call_method1("asarray", (obj,)).map_err(|e| invalid(format!("{what}: not an array ({e})")))?;
+    let array = array.cast_into::<PyUntypedArray>().map_err(|_| invalid(format!("{what}: not an array")))?;
+    let dtype = array.dtype();
+    let (kind, itemsize) = (dtype.kind(), dtype.itemsize());
+    if !matches!(kind, b'f' | b'i' | b'u' | b'b') {
+        return Err(invalid(format!("{what}: expected numbers, got dtype {dtype}")));
+    }
+    Ok((array, kind, itemsize))
+}
+
+/// The array's values as `T` (numpy's `dtype` name), in row-major order whatever its layout.
+fn converted<T: numpy::Element + Copy>(
+    array: &Bound<'_, PyUntypedArray>,
+    dtype: &str,
+    what: &str,
+) -> PyResult<Vec<T>> {
+    let values = array.call_method1("astype", (dtype,)).map_err(|e| invalid(format!("{what}: {e}")))?;
+    let values = values.cast_into::<PyArrayDyn<T>>().map_err(|_| invalid(format!("{what}: not numeric")))?;
+    let data = values.readonly().as_array().iter().copied().collect();
+    Ok(data)
+}
+
 /// An array's values as f64 in row-major order, with its shape and dtype kind, read through
 /// `numpy.asarray` (so lists and any array-like work). `what` names it in errors.
 struct Values {
@@ -24,21 +50,9 @@ struct Values {
 
 impl Values {
     fn read(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Values> {
-        let np = obj.py().import("numpy")?;
-        let array =
-            np.call_method1("asarray", (obj,)).map_err(|e| invalid(format!("{what}: not an array ({e})")))?;
-        let array =
-            array.cast_into::<PyUntypedArray>().map_err(|_| invalid(format!("{what}: not an array")))?;
-        let dtype = array.dtype();
-        let (kind, itemsize) = (dtype.kind(), dtype.itemsize());
-        if !matches!(kind, b'f' | b'i' | b'u' | b'b') {
-            return Err(invalid(format!("{what}: expected numbers, got dtype {dtype}")));
-        }
+        let (array, kind, itemsize) = as_array(obj, what)?;
         let shape = array.shape().to_vec();
-        let floats = array.call_method1("astype", ("float64",))?;
-        let floats =
-            floats.cast_into::<PyArrayDyn<f64>>().map_err(|_| invalid(format!("{what}: not numeric")))?;
-        let data = floats.readonly().as_array().iter().copied().collect();
+        let data = converted::<f64>(&array, "float64", what)?;
         Ok(Values { shape, kind, itemsize, data })
     }
 
@@ -115,19 +129,13 @@ impl Mesh {
             Ok(v)
         };
         let positions = rows(vertices, "vertices")?.vec3s();
-        let f = rows(faces, "faces")?;
-        if !matches!(f.kind, b'i' | b'u') {
-            return Err(invalid("faces: expected integer indices"));
-        }
-        if let Some(i) = f.data.iter().position(|&v| !(0.0..=u32::MAX as f64).contains(&v)) {
-            return Err(invalid(format!("faces: index {} (face {}) is out of range", f.data[i], i / 3)));
-        }
-        let faces = f.data.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect();
+        let faces = face_indices(faces)?;
         let normals = normals.map(|n| rows(n, "normals")).transpose()?.map(|n| n.vec3s());
         let colors = match colors {
             Some(c) => {
                 let c = rows(c, "colors")?;
-                let srgb = c.kind == b'u' && c.itemsize == 1;
+                // Integers are sRGB, as in pictures; floats are linear.
+                let srgb = c.kind == b'u';
                 let unit: Vec<Vec3> = Values { data: c.unit("colors")?, ..c }.vec3s();
                 Some(if srgb {
                     unit.into_iter().map(|v| v.map(lightwarp::color::srgb_to_linear)).collect()
@@ -158,6 +166,62 @@ impl Mesh {
     fn __repr__(&self) -> String {
         format!("lightwarp.Mesh({} vertices, {} faces)", self.vertex_count(), self.face_count())
     }
+}
+
+/// (M, 3) integer indices; each must fit the library's u32 indices.
+fn face_indices(faces: &Bound<'_, PyAny>) -> PyResult<Vec<[u32; 3]>> {
+    let (array, kind, _) = as_array(faces, "faces")?;
+    let shape = array.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 3 {
+        let v = Values { shape, kind, itemsize: 0, data: vec![] };
+        return Err(invalid(format!("faces: expected an array of shape (M, 3), got {}", v.shape_text())));
+    }
+    if !matches!(kind, b'i' | b'u') {
+        return Err(invalid("faces: expected integer indices"));
+    }
+    let data = converted::<i64>(&array, "int64", "faces")?;
+    if let Some(i) = data.iter().position(|&v| !(0..u32::MAX as i64).contains(&v)) {
+        return Err(invalid(format!("faces: index {} (face {}) is out of range", data[i], i / 3)));
+    }
+    Ok(data.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect())
+}
+
+/// A normal image array as the library's pixels: sides checked before any copy, values
+/// converted once to f32 and scaled as the CLI scales 8- and 16-bit files.
+fn normal_pixels(array: &Bound<'_, PyAny>) -> PyResult<Pixels> {
+    let what = "normal image";
+    let (array, kind, itemsize) = as_array(array, what)?;
+    let shape = array.shape().to_vec();
+    let text = Values { shape: shape.clone(), kind, itemsize, data: vec![] }.shape_text();
+    let [h, w, c] = shape[..] else {
+        return Err(invalid(format!(
+            "{what}: expected an array of shape (H, W, 3) or (H, W, 4), got {text}"
+        )));
+    };
+    if !(3..=4).contains(&c) {
+        return Err(invalid(format!(
+            "{what}: expected an array of shape (H, W, 3) or (H, W, 4), got {text}"
+        )));
+    }
+    let max_side = lightwarp::engine::MAX_SIDE as usize;
+    if w == 0 || h == 0 || w > max_side || h > max_side {
+        return Err(invalid(format!("{what}: {w}x{h} pixels; each side must be 1 to {max_side}")));
+    }
+    let scale = match (kind, itemsize) {
+        (b'u', 1) => 255.0,
+        (b'u', 2) => 65535.0,
+        (b'f', _) => 1.0,
+        (b'b', _) => {
+            return Err(invalid(format!("{what}: expected uint8, uint16 or float values, got booleans")))
+        }
+        _ => return Err(invalid(format!("{what}: expected uint8, uint16 or float values"))),
+    };
+    let values = converted::<f32>(&array, "float32", what)?;
+    let raw = values
+        .chunks_exact(c)
+        .map(|p| [p[0] / scale, p[1] / scale, p[2] / scale, if c == 4 { p[3] / scale } else { 1.0 }])
+        .collect();
+    Ok(Pixels { width: w as u32, height: h as u32, raw, is_float: kind == b'f', has_alpha: c == 4 })
 }
 
 /// The value of setting `key` named `text` (an encoding or green axis), checked as the CLI
@@ -193,27 +257,9 @@ impl NormalImage {
     ) -> PyResult<NormalImage> {
         let encoding = named_setting("normal_image.encoding", encoding, |s| s.normal_image.encoding)?;
         let green = named_setting("normal_image.green", green, |s| s.normal_image.green)?;
-        let v = Values::read(array, "normal image")?;
-        v.expect_shape("normal image", &[None, None, None], "(H, W, 3) or (H, W, 4)")?;
-        let (h, w, c) = (v.shape[0], v.shape[1], v.shape[2]);
-        if v.kind == b'b' {
-            return Err(invalid("normal image: expected uint8, uint16 or float values, got booleans"));
-        }
-        if !(3..=4).contains(&c) {
-            return Err(invalid(format!(
-                "normal image: expected an array of shape (H, W, 3) or (H, W, 4), got {}",
-                v.shape_text()
-            )));
-        }
-        let side =
-            |n: usize| u32::try_from(n).map_err(|_| invalid(format!("normal image: {w}x{h} is too large")));
-        let (width, height) = (side(w)?, side(h)?);
-        let unit = v.unit("normal image")?;
-        let raw = unit
-            .chunks_exact(c)
-            .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32, if c == 4 { p[3] as f32 } else { 1.0 }])
-            .collect();
-        let pixels = Pixels { width, height, raw, is_float: v.kind == b'f', has_alpha: c == 4 };
+        let pixels = normal_pixels(array)?;
+        let (width, height) = (pixels.width, pixels.height);
+        let (h, w) = (height as usize, width as usize);
         let plane = |obj: &Bound<'_, PyAny>, what: &str| -> PyResult<Vec<f64>> {
             let p = Values::read(obj, what)?;
             p.expect_shape(what, &[Some(h), Some(w)], &format!("({h}, {w})"))?;

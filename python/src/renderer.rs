@@ -7,7 +7,7 @@ use crate::{error, inputs, invalid};
 use lightwarp::pipeline::{self, Extras, ViewSpec};
 use lightwarp::{style, BackendChoice, Engine, Input, Settings, Verb};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyString, PyTuple};
 use std::sync::Arc;
 
 /// `lightwarp.Renderer(backend="auto")`: opens a device once ("auto", "vulkan", "gl",
@@ -18,12 +18,17 @@ pub struct Renderer {
     engine: Arc<Engine>,
 }
 
-/// A Python value as the TOML value a preset would hold.
-fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
-    if let Ok(b) = v.cast::<PyBool>() {
-        return Ok(toml::Value::Boolean(b.is_true()));
+/// How deep a setting's lists may nest (the deepest setting is a list of numbers).
+const MAX_NESTING: usize = 4;
+
+/// A Python value as the TOML value a preset would hold (numpy scalars included).
+fn toml_value(key: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
+    let numpy_kind =
+        v.getattr("dtype").and_then(|d| d.getattr("kind")).and_then(|k| k.extract::<String>()).ok();
+    if v.is_instance_of::<PyBool>() || numpy_kind.as_deref() == Some("b") {
+        return Ok(toml::Value::Boolean(v.is_truthy()?));
     }
-    if v.is_instance_of::<PyInt>() || v.hasattr("__index__")? && !v.is_instance_of::<PyFloat>() {
+    if v.is_instance_of::<PyInt>() || numpy_kind.as_deref().is_some_and(|k| k == "i" || k == "u") {
         if let Ok(i) = v.extract::<i64>() {
             return Ok(toml::Value::Integer(i));
         }
@@ -32,10 +37,15 @@ fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(f));
     }
     if let Ok(s) = v.cast::<PyString>() {
-        return Ok(toml::Value::String(s.to_str()?.to_string()));
+        let text = s.to_str().map_err(|_| invalid(format!("{key}: the text is not valid Unicode")))?;
+        return Ok(toml::Value::String(text.to_string()));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-        let items = v.try_iter()?.map(|item| toml_value(key, &item?)).collect::<PyResult<Vec<_>>>()?;
+        if depth >= MAX_NESTING {
+            return Err(invalid(format!("{key}: lists nest too deep")));
+        }
+        let items =
+            v.try_iter()?.map(|item| toml_value(key, &item?, depth + 1)).collect::<PyResult<Vec<_>>>()?;
         return Ok(toml::Value::Array(items));
     }
     Err(invalid(format!("{key}: expected a number, bool, string or list, got {}", v.get_type().name()?)))
@@ -46,7 +56,8 @@ fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 fn apply_settings(s: &mut Settings, settings: &Bound<'_, PyDict>, verb: Verb) -> PyResult<Vec<String>> {
     let mut entries = Vec::new();
     for (k, v) in settings.iter() {
-        let k: String = k.extract().map_err(|_| invalid("settings: keys must be strings"))?;
+        let k: String =
+            k.extract().map_err(|_| invalid("settings: keys must be strings of valid Unicode"))?;
         match v.cast::<PyDict>() {
             Ok(table) => {
                 for (key, value) in table.iter() {
@@ -61,12 +72,42 @@ fn apply_settings(s: &mut Settings, settings: &Bound<'_, PyDict>, verb: Verb) ->
     }
     let mut unused = Vec::new();
     for (name, value) in entries {
-        s.set(&name, &toml_value(&name, &value)?).map_err(error)?;
+        s.set(&name, &toml_value(&name, &value, 0)?).map_err(error)?;
         if lightwarp::settings::option(&name).is_some_and(|o| !verb.uses(o)) {
             unused.push(name);
         }
     }
     Ok(unused)
+}
+
+/// `(width, height)`: two whole numbers (a tuple, a list or any sequence of two).
+fn size_of(size: &Bound<'_, PyAny>) -> PyResult<(i64, i64)> {
+    let bad = || invalid("size: expected (width, height) in pixels");
+    let items: Vec<Bound<'_, PyAny>> =
+        size.try_iter().map_err(|_| bad())?.collect::<PyResult<_>>().map_err(|_| bad())?;
+    match items.as_slice() {
+        [w, h] if !w.is_instance_of::<PyBool>() && !h.is_instance_of::<PyBool>() => {
+            Ok((w.extract().map_err(|_| bad())?, h.extract().map_err(|_| bad())?))
+        }
+        _ => Err(bad()),
+    }
+}
+
+/// A style: a preset name or a path to a TOML file.
+fn style_of(style: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+    match style.filter(|s| !s.is_none()) {
+        None => Ok(None),
+        Some(s) => match s.extract::<std::path::PathBuf>() {
+            Ok(p) => p
+                .into_os_string()
+                .into_string()
+                .map(Some)
+                .map_err(|_| invalid("style: the name is not valid Unicode")),
+            Err(_) => {
+                Err(invalid(format!("style: expected a preset name or a path, got {}", s.get_type().name()?)))
+            }
+        },
+    }
 }
 
 /// Issues `message` as a Python `UserWarning`.
@@ -89,12 +130,12 @@ impl Job {
         py: Python<'_>,
         typed: Verb,
         input: Option<&Bound<'_, PyAny>>,
-        style_name: Option<&str>,
+        style_name: Option<&Bound<'_, PyAny>>,
         size: Option<&Bound<'_, PyAny>>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Job> {
         let input: Input = inputs::input(input)?;
-        let preset = style_name.map(style::load).transpose().map_err(error)?;
+        let preset = style_of(style_name)?.as_deref().map(style::load).transpose().map_err(error)?;
         let verb = style::verb_for(typed, preset.as_ref());
         let mut s = Settings::default();
         if let Some(p) = &preset {
@@ -121,8 +162,7 @@ impl Job {
             }
         }
         if let Some(size) = size.filter(|s| !s.is_none()) {
-            let (w, h): (i64, i64) =
-                size.extract().map_err(|_| invalid("size: expected (width, height) in pixels"))?;
+            let (w, h) = size_of(size)?;
             s.set("image.size", &toml::Value::String(format!("{w}x{h}"))).map_err(error)?;
         }
         let view = s.view(&input, None, None).map_err(error)?;
@@ -131,29 +171,13 @@ impl Job {
 
     /// Runs the job: the library's frame of the verb, with `extras`.
     fn run(&self, engine: &Engine, extras: Extras) -> lightwarp::Result<pipeline::Frame> {
-        match self.verb {
-            Verb::Render => {
-                pipeline::render_frame(engine, &self.settings.render_job(self.view.clone())?, extras)
-            }
-            Verb::Curvature => {
-                pipeline::curvature_frame(engine, &self.settings.curvature_job(self.view.clone()), extras)
-            }
-            _ => pipeline::lines_frame(engine, &self.view),
-        }
-    }
-
-    /// The picture as the CLI writes it to PNG.
-    fn finished(&self, frame: &pipeline::Frame) -> image::RgbaImage {
-        match frame.verb {
-            Verb::Lines => frame.picture.clone(),
-            _ => frame.finished(&self.view),
-        }
+        pipeline::frame(engine, self.verb, &self.settings, &self.view, extras)
     }
 }
 
 type Args<'a, 'py> = (
     Option<&'a Bound<'py, PyAny>>,
-    Option<&'a str>,
+    Option<&'a Bound<'py, PyAny>>,
     Option<&'a Bound<'py, PyAny>>,
     Option<&'a Bound<'py, PyDict>>,
 );
@@ -174,7 +198,7 @@ impl Renderer {
         let (frame, picture) = py
             .detach(|| {
                 let frame = job.run(engine, extras)?;
-                let picture = job.finished(&frame);
+                let picture = frame.finished(&job.view);
                 Ok((frame, picture))
             })
             .map_err(error)?;
@@ -208,7 +232,7 @@ impl Renderer {
         &self,
         py: Python<'py>,
         input: Option<&Bound<'py, PyAny>>,
-        style: Option<&str>,
+        style: Option<&Bound<'py, PyAny>>,
         size: Option<&Bound<'py, PyAny>>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -226,7 +250,7 @@ impl Renderer {
         &self,
         py: Python<'py>,
         input: Option<&Bound<'py, PyAny>>,
-        style: Option<&str>,
+        style: Option<&Bound<'py, PyAny>>,
         size: Option<&Bound<'py, PyAny>>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
@@ -245,7 +269,7 @@ impl Renderer {
         &self,
         py: Python<'py>,
         input: Option<&Bound<'py, PyAny>>,
-        style: Option<&str>,
+        style: Option<&Bound<'py, PyAny>>,
         size: Option<&Bound<'py, PyAny>>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyList>> {
@@ -263,7 +287,7 @@ impl Renderer {
         py: Python<'py>,
         input: Option<&Bound<'py, PyAny>>,
         verb: &str,
-        style: Option<&str>,
+        style: Option<&Bound<'py, PyAny>>,
         size: Option<&Bound<'py, PyAny>>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Frame> {

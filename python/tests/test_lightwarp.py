@@ -206,7 +206,19 @@ def errors(renderer):
         (lambda: renderer.render(42), "input: expected a path, a lightwarp.Mesh or a lightwarp.NormalImage, got int"),
         (lambda: renderer.frame(BUNNY, verb="paint"), "verb 'paint'"),
         (lambda: lightwarp.Renderer("glide"), "unknown backend 'glide'"),
+        (lambda: lightwarp.Mesh(v, [[0, 1, 2**32 - 1]]), "faces: index 4294967295 (face 0) is out of range"),
+        (lambda: lightwarp.NormalImage(np.zeros((4, 20000, 3), np.uint8)), "20000x4 pixels; each side must be 1 to 16384"),
+        (lambda: renderer.render(BUNNY, settings={"warping.alpha": nested(10)}), "warping.alpha: lists nest too deep"),
+        (lambda: renderer.render(BUNNY, style="\udcff"), "style: the name is not valid Unicode"),
+        (lambda: renderer.render(BUNNY, size=(True, True)), "size: expected (width, height)"),
     ]
+
+
+def nested(depth):
+    x = []
+    for _ in range(depth):
+        x = [x]
+    return x
 
 
 def test_bad_input_raises_lightwarp_error_with_its_message(renderer):
@@ -227,6 +239,14 @@ def test_settings_errors_are_the_cli_messages(renderer, cli, settings, set_arg):
     done = cli.run("render", BUNNY, "--set", set_arg, "-o", "/tmp/never-written.png", check=False)
     assert done.returncode == 2
     assert str(e.value) in done.stderr, (str(e.value), done.stderr)
+
+
+def test_values_as_python_and_numpy_give_them(renderer):
+    # numpy scalars, a list for a size, a style as a path, bounds that f32 rounds (0.1).
+    settings = {"camera": {"ortho": np.True_, "azimuth": np.float32(40)}, "analysis.scale": 0.1, "shading.lights": np.int64(8)}
+    a = renderer.render(BUNNY, style=pathlib.Path(DATA.parent.parent / "styles" / "cartoon.toml"), size=[96, 72], settings=settings)
+    b = renderer.render(BUNNY, style="cartoon", size=(96, 72), settings={"camera.ortho": True, "camera.azimuth": 40, "analysis.scale": 0.1, "shading.lights": 8})
+    assert a.shape == (72, 96, 4) and np.array_equal(a, b)
 
 
 def test_a_style_for_another_verb_warns_once(renderer):

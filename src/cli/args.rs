@@ -84,6 +84,15 @@ pub enum Command {
     ///   lightwarp render bunny.obj --style mine.toml --set warping.alpha=0.5
     #[command(verbatim_doc_comment)]
     Styles(StylesArgs),
+    /// A window on the pipeline: drag to orbit (left), pan (right), wheel to zoom; every
+    /// setting in the panel; drop a mesh, normal image or environment onto it.
+    ///
+    /// Examples:
+    ///   lightwarp view bunny.obj --style glossy
+    ///   lightwarp view --normals face.png --style curvature
+    ///   lightwarp view fandisk.obj --size 640x480 --no-ui --screenshot shot.png --frames 2
+    #[command(verbatim_doc_comment)]
+    View(Box<ViewerArgs>),
     /// Print the adapter, its backend and the limits lightwarp uses.
     Info,
     /// Time every stage at 800x600 and 1920x1080 (GPU and CPU twin).
@@ -92,13 +101,14 @@ pub enum Command {
 
 /// The subcommands that take settings flags, and the verbs whose sections they take (a
 /// `render` with a curvature or lines style runs that verb, so it takes their flags too).
-pub const SETTINGS_VERBS: [(&str, &[Verb]); 6] = [
+pub const SETTINGS_VERBS: [(&str, &[Verb]); 7] = [
     ("render", &[Verb::Render, Verb::Curvature]),
     ("curvature", &[Verb::Curvature]),
     ("lines", &[Verb::Lines]),
     ("quantize", &[Verb::Quantize]),
     ("batch", &[Verb::Render, Verb::Curvature]),
     ("turntable", &[Verb::Render, Verb::Curvature]),
+    ("view", &[Verb::Render, Verb::Curvature, Verb::Lines]),
 ];
 
 /// The flags of every setting `verbs` use, from their declarations: values are read as
@@ -258,6 +268,22 @@ pub struct LinesArgs {
     /// Output PNG or SVG.
     #[arg(short, long, default_value = "lines.svg")]
     pub output: PathBuf,
+}
+
+/// `lightwarp view`.
+#[derive(Args, Debug)]
+pub struct ViewerArgs {
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Write the window's picture to this PNG after --frames full frames, then exit.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Full frames to render before --screenshot.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub frames: u32,
+    /// No settings panel: the picture fills the window (--size is its size).
+    #[arg(long)]
+    pub no_ui: bool,
 }
 
 /// `lightwarp quantize`.

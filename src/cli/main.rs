@@ -105,6 +105,7 @@ fn run(cli: &Cli, m: &ArgMatches) -> Result<()> {
             pipeline::quantize_file(&engine, &a.input, &a.output, &q)
         }
         Command::Styles(a) => styles(a),
+        Command::View(a) => view(cli, a, m),
         Command::Info => {
             let engine = engine(cli)?;
             print!("{}", lightwarp::gpu::context::report(&engine.gpu));
@@ -194,25 +195,47 @@ fn run_view(
     out: &Outputs,
     verbose: bool,
 ) -> Result<()> {
-    match verb {
-        Verb::Curvature => {
-            if verbose {
-                eprintln!("lightwarp: analysis on the {:?}", view.device.resolve(engine));
-            }
-            pipeline::curvature(engine, &s.curvature_job(view), &out.output, out.raw.as_deref())?;
-        }
-        Verb::Render => {
-            for w in pipeline::render(engine, &s.render_job(view)?, &out.output)? {
-                eprintln!("lightwarp: warning: {w}");
-            }
-        }
-        Verb::Lines => pipeline::lines_only(engine, &view, &out.output)?,
-        Verb::Quantize => unreachable!("quantize is not a view"),
+    if verbose && verb == Verb::Curvature {
+        eprintln!("lightwarp: analysis on the {:?}", view.device.resolve(engine));
+    }
+    for w in pipeline::write(engine, verb, s, view, &out.output, out.raw.as_deref())? {
+        eprintln!("lightwarp: warning: {w}");
     }
     if verbose {
         eprintln!("lightwarp: wrote {}", out.output.display());
     }
     Ok(())
+}
+
+/// `lightwarp view`: settings as for `render` (a style for another verb starts the window
+/// on that verb), the input read and checked before a window opens.
+#[cfg(feature = "viewer")]
+fn view(cli: &Cli, a: &args::ViewerArgs, m: &ArgMatches) -> Result<()> {
+    let preset = a.view.style.as_deref().map(style::load).transpose()?;
+    let verb = style::verb_for(Verb::Render, preset.as_ref());
+    let settings =
+        args::settings_for(verb, Settings::default(), preset.as_ref(), &a.view.set, &flags_for(m, verb))?;
+    let spec = settings.view(&a.view.input(), None, None)?.loaded()?;
+    if let Some(shot) = &a.screenshot {
+        pipeline::check_output(shot, "png", &[])?;
+    }
+    lightwarp::viewer::run(lightwarp::viewer::ViewerOptions {
+        backend: cli.backend.parse()?,
+        input: spec.input,
+        verb,
+        settings,
+        screenshot: a.screenshot.clone(),
+        frames: a.frames,
+        no_ui: a.no_ui,
+    })
+}
+
+/// Without the `viewer` feature there is no window to open.
+#[cfg(not(feature = "viewer"))]
+fn view(_: &Cli, _: &args::ViewerArgs, _: &ArgMatches) -> Result<()> {
+    Err(lightwarp::Error::Invalid(
+        "this lightwarp was built without the viewer (cargo feature `viewer`)".into(),
+    ))
 }
 
 /// Settings of one style for batch and turntable, whose own default picture size comes

@@ -76,6 +76,33 @@ impl Gpu {
             Some(a) => a,
             None => pick(backends & wgpu::Backends::GL).ok_or_else(|| no_adapter(choice))?,
         };
+        Gpu::open(adapter)
+    }
+
+    /// Opens a device on the best adapter of `choice` that can present to `window`, and
+    /// the window's surface (for the viewer: one device draws the frames and the UI).
+    pub fn for_window(
+        choice: BackendChoice,
+        window: std::sync::Arc<impl wgpu::WindowHandle + wgpu::wgt::WgpuHasDisplayHandle + 'static>,
+    ) -> Result<(Gpu, wgpu::Surface<'static>)> {
+        let backends = choice.backends();
+        let mut desc = wgpu::InstanceDescriptor::new_with_display_handle(Box::new(window.clone()));
+        desc.backends = backends;
+        desc.flags = wgpu::InstanceFlags::from_env_or_default();
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(window)
+            .map_err(|e| Error::Gpu(format!("could not draw into the window: {e}")))?;
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let adapter = usable(adapters)
+            .filter(|a| a.is_surface_supported(&surface))
+            .min_by_key(|a| rank(&a.get_info()))
+            .ok_or_else(|| no_adapter(choice))?;
+        Ok((Gpu::open(adapter)?, surface))
+    }
+
+    /// Opens the device of `adapter`, with its own limits and timestamps where it has them.
+    fn open(adapter: wgpu::Adapter) -> Result<Gpu> {
         let info = adapter.get_info();
         let limits = adapter.limits();
         let mut features = wgpu::Features::empty();
@@ -126,15 +153,18 @@ fn pick(backends: wgpu::Backends) -> Option<wgpu::Adapter> {
     desc.backends = backends;
     desc.flags = wgpu::InstanceFlags::from_env_or_default();
     let instance = wgpu::Instance::new(desc);
-    let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
-    if let Ok(name) = std::env::var("WGPU_ADAPTER_NAME") {
-        let name = name.to_lowercase();
-        adapters.retain(|a| a.get_info().name.to_lowercase().contains(&name));
-    }
-    adapters
-        .into_iter()
-        .filter(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS))
-        .min_by_key(|a| rank(&a.get_info()))
+    let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    usable(adapters).min_by_key(|a| rank(&a.get_info()))
+}
+
+/// The adapters that can run the pipeline (compute shaders), narrowed by
+/// `WGPU_ADAPTER_NAME` (a substring of the name, case-insensitive) when it is set.
+fn usable(adapters: Vec<wgpu::Adapter>) -> impl Iterator<Item = wgpu::Adapter> {
+    let name = std::env::var("WGPU_ADAPTER_NAME").ok().map(|n| n.to_lowercase());
+    adapters.into_iter().filter(move |a| {
+        let named = name.as_ref().is_none_or(|n| a.get_info().name.to_lowercase().contains(n));
+        named && a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+    })
 }
 
 /// Lower is better: real GPUs first, then Vulkan before the others.

@@ -48,6 +48,9 @@ pub struct CameraSpec {
     pub up_axis: UpAxis,
     /// Explicit eye, target and up; overrides the orbit.
     pub look_at: Option<(Vec3, Vec3, Vec3)>,
+    /// Shift of the framed view across the image, in image heights (x right, y up): the
+    /// eye and target move together, so the model slides without turning.
+    pub pan: glam::Vec2,
 }
 
 impl Default for CameraSpec {
@@ -60,6 +63,7 @@ impl Default for CameraSpec {
             ortho: None,
             up_axis: UpAxis::Y,
             look_at: None,
+            pan: glam::Vec2::ZERO,
         }
     }
 }
@@ -159,7 +163,31 @@ impl CameraSpec {
                 Projection::Ortho { height: 2.0 * half * MARGIN * self.distance }
             }
         };
+        // The pan moves eye and target across the view: depths, and so the clip range, stay.
+        let view = match self.pan {
+            glam::Vec2::ZERO => view,
+            _ => {
+                let (eye, target) = self.panned(eye, target, up, projection);
+                look_at_mat4(eye, target, up)
+            }
+        };
         Ok(Camera { view, projection, near, far, width, height })
+    }
+
+    /// `eye` and `target` moved by [`CameraSpec::pan`] in the view plane (the model moves
+    /// right and up by `pan` image heights at the target's depth).
+    fn panned(&self, eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> (Vec3, Vec3) {
+        let forward = (target - eye).normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        let view_height = match projection {
+            Projection::Ortho { height } => height,
+            Projection::Perspective { fov_y } => {
+                2.0 * (target - eye).length() * (fov_y.to_radians() * 0.5).tan()
+            }
+        };
+        let shift = (right * -self.pan.x + up * -self.pan.y) * view_height;
+        (eye + shift, target + shift)
     }
 
     /// The same camera for a mesh moved by `placement`: an explicit eye and target, and an

@@ -147,6 +147,7 @@ impl NormalImage {
     /// Reads and decodes the files of `spec`.
     pub fn load(spec: &NormalImageSpec) -> Result<NormalImage> {
         let path = &spec.normals;
+        spec.size()?; // the declared size, checked before the pixels are decoded
         let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
         let pixels = Pixels {

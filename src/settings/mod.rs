@@ -57,10 +57,18 @@ impl Declared {
     }
 }
 
+/// How far a bound may move when a value is rounded to f32.
+fn f32_slack(bound: f64) -> f64 {
+    bound.abs() * f32::EPSILON as f64
+}
+
 /// Checks a number against an option's range; the error is a message tail.
 fn in_range<T: Value>(x: &T, range: Option<(f64, f64)>) -> std::result::Result<(), String> {
     match (x.number(), range) {
-        (Some(v), Some((lo, hi))) if !(v >= lo && v <= hi) => Err(format!(" is out of range ({lo} to {hi})")),
+        // Bounds as f32 settings hold them: 0.1 is stored as 0.100000001, still in 0 to 0.1.
+        (Some(v), Some((lo, hi))) if !(v >= lo - f32_slack(lo) && v <= hi + f32_slack(hi)) => {
+            Err(format!(" is out of range ({lo} to {hi})"))
+        }
         _ => Ok(()),
     }
 }
@@ -134,6 +142,7 @@ settings! {
         eye: Option<Vec3> = None; "eye", "Explicit eye position X,Y,Z (with --target and --up)";
         target: Option<Vec3> = None; "target", "Explicit target X,Y,Z (needs --eye)";
         up: Option<Vec3> = None; "up", "Explicit up vector X,Y,Z (needs --eye)";
+        pan: Vec2 = Vec2::ZERO; "pan", "Move the model across the picture by X,Y image heights (x right, y up)";
     }
     /// The mesh: normals and subdivision.
     scene: SceneSettings {
@@ -324,6 +333,7 @@ impl Settings {
             ortho: (c.ortho || c.ortho_height.is_some()).then_some(c.ortho_height),
             up_axis: c.up_axis,
             look_at,
+            pan: c.pan,
         })
     }
 
@@ -486,8 +496,9 @@ pub fn key_table() -> String {
 /// once, in the table above.
 pub fn check_range(name: &str, value: impl Into<f64> + Copy + std::fmt::Display) -> Result<()> {
     let o = option(name).unwrap_or_else(|| panic!("'{name}' is not a declared option"));
+    let v: f64 = value.into();
     match o.range {
-        Some((lo, hi)) if !(value.into() >= lo && value.into() <= hi) => {
+        Some((lo, hi)) if !(v >= lo - f32_slack(lo) && v <= hi + f32_slack(hi)) => {
             Err(Error::Invalid(format!("--{} {value} is out of range ({lo} to {hi})", o.flag)))
         }
         _ => Ok(()),
