@@ -41,4 +41,7 @@ lw lines -o "$out/lines-outline.png" --size $size --background white
 lw lines --lines=ridges,valleys --scale 0.012 -o "$out/lines-ridges-valleys.png" --size $size --background white
 lw lines --style ink -o "$out/lines-ink.png" --size $size
 lw lines --lines=silhouettes,creases,ridges,valleys,suggestive --scale 0.012 -o "$out/lines-suggestive.png" --size $size --background white
+# The viewer with its panel, under a virtual X server (apt-get install xvfb).
+xvfb-run -a -s "-screen 0 1280x800x24" target/release/lightwarp view tests/data/fandisk.obj --style exaggerated \
+  --size 640x560 --azimuth 40 --screenshot "$out/viewer.png"
 echo "gallery written to $out"

@@ -296,9 +296,8 @@ impl Running {
         let mut action = Action::None;
         if !options.no_ui {
             egui::Panel::left("settings").exact_size(PANEL_WIDTH).show(ui, |ui| {
+                ui.label(egui::RichText::new(timing_text(&self.timings)).small());
                 action = self.controls.ui(ui);
-                ui.separator();
-                ui.label(timing_text(&self.timings));
             });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| {
