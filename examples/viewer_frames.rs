@@ -25,6 +25,7 @@ fn main() -> lightwarp::Result<()> {
                     input: Input::Mesh(mesh.clone().into()),
                     preview,
                     export: None,
+                    resident: false,
                 };
                 let mut times: Vec<f64> = (0..6)
                     .map(|_| {

@@ -9,6 +9,7 @@ use crate::scene::{Camera, Mesh, NormalMode};
 use crate::shading::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
 use crate::stylize::quantize::QuantizePass;
+use crate::view::shaded::gpu::ShadedPass;
 use std::sync::{Arc, Mutex};
 
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
@@ -30,6 +31,8 @@ pub struct Engine {
     pub contrast: ContrastPass,
     /// Winnemöller quantization.
     pub quantize: QuantizePass,
+    /// Radiance to the picture on the device (frames that stay on the GPU).
+    pub shaded: ShadedPass,
     /// The last mesh prepared, so a turntable or a batch of styles loads, subdivides and
     /// uploads a model once.
     mesh_cache: LastMade<PreparedMesh>,
@@ -92,6 +95,7 @@ impl Engine {
         let shading = ShadingPass::new(&gpu);
         let contrast = ContrastPass::new(&gpu);
         let quantize = QuantizePass::new(&gpu);
+        let shaded = ShadedPass::new(&gpu);
         Engine {
             gpu,
             gbuffer,
@@ -99,6 +103,7 @@ impl Engine {
             shading,
             contrast,
             quantize,
+            shaded,
             mesh_cache: LastMade::new(),
             env_cache: LastMade::new(),
         }

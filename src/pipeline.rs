@@ -752,6 +752,41 @@ pub fn load_env(source: &EnvSource, exposure: f32) -> Result<(Environment, Vec<S
 }
 
 impl RenderJob {
+    /// The environment, loaded, exposed, median-cut and uploaded (kept by the engine).
+    fn environment(&self, engine: &Engine) -> Result<Arc<PreparedEnv>> {
+        let env_path = match &self.env {
+            EnvSource::File(p) => Some(p.as_path()),
+            _ => None,
+        };
+        let key = format!("{:?} {:?} {} {}", self.env, env_path.map(file_stamp), self.exposure, self.lights);
+        engine.prepared_env(key, || {
+            let t = std::time::Instant::now();
+            let (env, warnings) = load_env(&self.env, self.exposure)?;
+            let lights = env.median_cut(self.lights);
+            let env = GpuEnv::upload(&engine.gpu, &env, &lights);
+            log::info!("environment: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+            Ok(PreparedEnv { env, warnings })
+        })
+    }
+
+    /// Eq. 2 with warp magnitude `alpha`, then Eq. 3 with `gamma`, on the device: the
+    /// radiance buffer of the G-buffer and curvature given.
+    fn shade(
+        &self,
+        engine: &Engine,
+        (gb, curv, camera): (&GpuGBuffer, &wgpu::Buffer, &Camera),
+        env: &PreparedEnv,
+        (alpha, gamma): (f32, f32),
+    ) -> Result<wgpu::Buffer> {
+        let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
+        let params = ShadeParams::new(alpha, self.material, camera, frame);
+        let radiance = engine.shading.run(&engine.gpu, gb, curv, &env.env, &params, None)?;
+        if gamma != 0.0 {
+            engine.contrast.run(&engine.gpu, &radiance, gamma, None);
+        }
+        Ok(radiance)
+    }
+
     fn check(&self) -> Result<()> {
         crate::settings::check_range("warping.alpha", self.alpha)?;
         contrast::check_gamma(self.gamma)?;
@@ -766,36 +801,14 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let v = &job.view.sized()?;
     job.check()?;
     v.check_params(engine)?;
-    let env_path = match &job.env {
-        EnvSource::File(p) => Some(p.as_path()),
-        _ => None,
-    };
-    let key = format!("{:?} {:?} {} {}", job.env, env_path.map(file_stamp), job.exposure, job.lights);
-    let prepared_env = engine.prepared_env(key, || {
-        let t = std::time::Instant::now();
-        let (env, warnings) = load_env(&job.env, job.exposure)?;
-        let lights = env.median_cut(job.lights);
-        let env = GpuEnv::upload(&engine.gpu, &env, &lights);
-        log::info!("environment: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-        Ok(PreparedEnv { env, warnings })
-    })?;
+    let prepared_env = job.environment(engine)?;
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let mut timings = Timings::default();
     let a = v.analyse(engine, &subject, k, &mut timings)?;
     let lines = v.lines_if(extras, &a, &mut timings);
     let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
-        let params = ShadeParams::new(
-            alpha,
-            job.material,
-            &a.camera,
-            env_from_world(v.camera.up_axis, job.env_rotate),
-        );
-        let radiance =
-            engine.shading.run(&engine.gpu, &a.gpu_gb, &a.curv, &prepared_env.env, &params, None)?;
-        if gamma != 0.0 {
-            engine.contrast.run(&engine.gpu, &radiance, gamma, None);
-        }
+        let radiance = job.shade(engine, (&a.gpu_gb, &a.curv, &a.camera), &prepared_env, (alpha, gamma))?;
         Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
     };
     let picture = |values: &[[f32; 4]]| -> Result<RgbaImage> {
@@ -817,6 +830,47 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     frame.warnings = prepared_env.warnings.clone();
     frame.timings = timings;
     Ok(frame)
+}
+
+/// A render that stays on the device, for a window on a real GPU: the G-buffer, the GPU
+/// analysis, Eq. 2, Eq. 3 and the picture ([`crate::view::shaded::gpu`], an `Rgba8Unorm`
+/// texture; `premultiplied` for a compositor) with nothing read back. Quantization, lines and `compare` need the picture on
+/// the host, so such jobs are refused; the picture equals [`render_frame`]'s with the
+/// analysis on the GPU within one 8-bit level (the shader's `pow`). The stage times are
+/// those of the submissions (the device runs them after, without the host waiting).
+pub fn resident_frame(
+    engine: &Engine,
+    job: &RenderJob,
+    premultiplied: bool,
+) -> Result<(wgpu::Texture, Timings)> {
+    let v = &job.view.sized()?;
+    job.check()?;
+    v.check_params(engine)?;
+    if job.quantize.is_some() || v.lines.draw || job.compare {
+        return Err(Error::Invalid(
+            "a frame kept on the device has no quantization, lines or comparison".into(),
+        ));
+    }
+    let env = job.environment(engine)?;
+    let k = v.supersample;
+    let mut timings = Timings::default();
+    let t = std::time::Instant::now();
+    let (gb, camera) = match v.prepare(engine, job.color)? {
+        Subject::Mesh(prepared) => {
+            let (w, h) = (v.size.0 * k, v.size.1 * k);
+            let camera = v.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?;
+            (engine.gbuffer(&prepared.mesh, &camera)?, camera)
+        }
+        Subject::Image(image) => (GpuGBuffer::upload(&engine.gpu, &image.gbuffer(k)), image.camera(k)?),
+    };
+    timings.add("gbuffer", t);
+    let curv = timings.time("analysis", || engine.analyse(&gb, &v.analysis, None))?.curv;
+    let radiance =
+        timings.time("shading", || job.shade(engine, (&gb, &curv, &camera), &env, (job.alpha, job.gamma)))?;
+    let picture = timings.time("view", || {
+        engine.shaded.run(&engine.gpu, &gb, &radiance, (job.tonemap, v.background), (k, premultiplied))
+    });
+    Ok((picture, timings))
 }
 
 /// Runs a render job into `output`: PNG or SVG, or float EXR of the linear radiance;

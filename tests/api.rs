@@ -182,3 +182,46 @@ fn range_bounds_hold_at_f32_precision() {
     let e = s.set("analysis.scale", &toml::Value::Float(0.1001)).unwrap_err().to_string();
     assert!(e.contains("out of range (0 to 0.1)"), "{e}");
 }
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_frame_kept_on_the_device_is_the_render() {
+    for e in common::engines() {
+        for (supersample, background) in [(1, "transparent"), (2, "white"), (2, "transparent")] {
+            let mut s = small();
+            s.image.supersample = supersample;
+            s.set("image.background", &toml::Value::String(background.into())).unwrap();
+            s.set("analysis.device", &toml::Value::String("gpu".into())).unwrap();
+            s.set("stylize.gamma", &toml::Value::Float(0.5)).unwrap();
+            let job = s.render_job(s.view(&Input::BuiltIn, None, None).unwrap()).unwrap();
+            let (texture, timings) = pipeline::resident_frame(e, &job, false).unwrap();
+            let stages: Vec<&str> = timings.0.iter().map(|(stage, _)| *stage).collect();
+            assert_eq!(stages, ["gbuffer", "analysis", "shading", "view"]);
+            let pixels = lightwarp::gpu::readback::read_texture(&e.gpu, &texture, 4).unwrap();
+            let on_device = image::RgbaImage::from_raw(96, 72, pixels).expect("96x72 RGBA8");
+            let on_host = pipeline::render_frame(e, &job, Extras::default()).unwrap().picture;
+            let worst = on_device
+                .pixels()
+                .zip(on_host.pixels())
+                .flat_map(|(a, b)| a.0.iter().zip(b.0).map(|(x, y)| x.abs_diff(y)))
+                .max();
+            let covered = on_host.pixels().filter(|p| p[3] == 255).count();
+            assert!(covered > 96 * 72 / 5, "the bunny is there");
+            assert!(
+                worst <= Some(1),
+                "{} k={supersample} {background}: differs by {worst:?} levels",
+                common::name(e)
+            );
+            // Premultiplied (for egui): levels times alpha, alpha the same.
+            let (texture, _) = pipeline::resident_frame(e, &job, true).unwrap();
+            let pixels = lightwarp::gpu::readback::read_texture(&e.gpu, &texture, 4).unwrap();
+            let times_alpha = |p: &image::Rgba<u8>, c: usize| (p[c] as f32 * p[3] as f32 / 255.0 + 0.5) as u8;
+            for (q, p) in pixels.chunks_exact(4).zip(on_host.pixels()) {
+                assert!(
+                    (0..3).all(|c| q[c].abs_diff(times_alpha(p, c)) <= 1) && q[3].abs_diff(p[3]) <= 1,
+                    "{q:?} {p:?}"
+                );
+            }
+        }
+    }
+}

@@ -62,8 +62,12 @@ fn dragging_the_alpha_slider_changes_the_setting_and_the_next_frame() {
                 input: Input::BuiltIn,
                 preview: false,
                 export: None,
+                resident: false,
             };
-            worker::run(e, &request).picture.expect("a frame").0
+            match worker::run(e, &request).picture.expect("a frame").0 {
+                worker::Picture::Host(picture) => picture,
+                worker::Picture::Device(_) => panic!("asked for a host picture"),
+            }
         };
         let (old, new) = (frame(&before), frame(&controls.settings));
         assert!(old != new, "{}: the next frame shows the new α", common::name(e));
@@ -159,6 +163,31 @@ fn a_window_screenshot_is_the_render() {
             let d = max_difference(&picture, &shot, 0);
             assert!(d <= 2, "{backend} {style}: the --no-ui window differs from render by {d} levels");
         }
+    }
+    // Frames kept on the device (the GPU analysis, as on a real GPU): the window samples
+    // the pipeline's own texture, and shows the same picture.
+    for backend in ["vulkan", "gl"] {
+        let args = ["--backend", backend];
+        let common_args = [
+            model,
+            "--style",
+            "glossy",
+            "--size",
+            "200x150",
+            "--set",
+            "image.background=white",
+            "--set",
+            "analysis.device=gpu",
+        ];
+        let shot = screenshot(
+            dir.path(),
+            "resident.png",
+            &[&args[..], &["view"], &common_args, &["--no-ui"]].concat(),
+        );
+        let picture =
+            render(dir.path(), "resident-render.png", &[&args[..], &["render"], &common_args].concat());
+        let d = max_difference(&picture, &shot, 0);
+        assert!(d <= 2, "{backend}: a frame kept on the device differs from render by {d} levels");
     }
     // With the panel: the picture area beside it is the render at the area's size.
     let args = [model, "--style", "glossy", "--size", "200x150", "--set", "image.background=white"];

@@ -25,6 +25,7 @@ pub fn all() -> Vec<Mirror> {
         crate::shading::gpu::MIRROR,
         crate::stylize::contrast::gpu::MIRROR,
         crate::stylize::quantize::MIRROR,
+        crate::view::shaded::gpu::MIRROR,
     ]
 }
 

@@ -4,7 +4,7 @@
 //! frame follows when it is released. Files dropped on the window are loaded.
 
 use super::controls::{self, Action, Controls};
-use super::worker::{Rendered, Request, Worker};
+use super::worker::{Picture, Rendered, Request, Worker};
 use crate::gpu::{readback, BackendChoice, Gpu};
 use crate::pipeline::{Input, Timings};
 use crate::settings::{Settings, Size, Verb};
@@ -70,8 +70,11 @@ struct Running {
     worker: Worker,
     controls: Controls,
     input: Input,
-    /// The picture shown, and whether it is final (not a preview, current generation).
+    /// The picture shown: an egui texture made from a host picture, or the device
+    /// texture of a resident frame registered with the painter.
     texture: Option<egui::TextureHandle>,
+    native: Option<egui::TextureId>,
+    showing: Option<egui::TextureId>,
     shown: Option<(u64, bool)>,
     /// Counts changes of what the frame depends on.
     generation: u64,
@@ -198,6 +201,8 @@ impl App {
             controls: Controls::new(o.settings.clone(), o.verb),
             input: o.input.clone(),
             texture: None,
+            native: None,
+            showing: None,
             shown: None,
             generation: 0,
             requested: None,
@@ -309,9 +314,9 @@ impl Running {
                 action = Action::Changed;
             }
             let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-            if let Some(t) = &self.texture {
+            if let Some(id) = self.showing {
                 let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-                ui.painter().image(t.id(), rect, uv, egui::Color32::WHITE);
+                ui.painter().image(id, rect, uv, egui::Color32::WHITE);
             }
             if self.steer(ui, &response) {
                 action = Action::Changed;
@@ -377,7 +382,14 @@ impl Running {
             input: self.input.clone(),
             preview,
             export,
+            resident: self.resident_now(),
         });
+    }
+
+    /// Frames stay on the device where the analysis runs on it (a real GPU, or
+    /// `analysis.device = gpu`).
+    fn resident_now(&self) -> bool {
+        self.controls.settings.analysis.device.resolve(&self.engine) == crate::pipeline::AnalysisDevice::Gpu
     }
 
     /// A frame from the worker: shown (an older one too, until the current arrives).
@@ -392,13 +404,7 @@ impl Running {
         }
         match rendered.picture {
             Ok((picture, timings)) => {
-                let size = [picture.width() as usize, picture.height() as usize];
-                let image = egui::ColorImage::from_rgba_unmultiplied(size, picture.as_raw());
-                let options = egui::TextureOptions::LINEAR;
-                match &mut self.texture {
-                    Some(t) => t.set(image, options),
-                    None => self.texture = Some(self.egui.load_texture("frame", image, options)),
-                }
+                self.showing = Some(self.show(picture));
                 self.timings = timings;
                 self.shown = Some((rendered.generation, rendered.preview));
                 if !rendered.preview && rendered.generation == self.generation {
@@ -412,6 +418,31 @@ impl Running {
             Err(e) => self.controls.status = e,
         }
         self.window.request_redraw();
+    }
+
+    /// Makes `picture` an egui texture; returns its id.
+    fn show(&mut self, picture: Picture) -> egui::TextureId {
+        match picture {
+            Picture::Host(picture) => {
+                let size = [picture.width() as usize, picture.height() as usize];
+                let image = egui::ColorImage::from_rgba_unmultiplied(size, picture.as_raw());
+                let options = egui::TextureOptions::LINEAR;
+                match &mut self.texture {
+                    Some(t) => t.set(image, options),
+                    None => self.texture = Some(self.egui.load_texture("frame", image, options)),
+                }
+                self.texture.as_ref().expect("just made").id()
+            }
+            Picture::Device(texture) => {
+                let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+                let (device, filter) = (&self.engine.gpu.device, wgpu::FilterMode::Linear);
+                match self.native {
+                    Some(id) => self.painter.update_egui_texture_from_wgpu_texture(device, &view, filter, id),
+                    None => self.native = Some(self.painter.register_native_texture(device, &view, filter)),
+                }
+                self.native.expect("just registered")
+            }
+        }
     }
 
     /// Whether `--frames` full frames were rendered and the last one is in the window.

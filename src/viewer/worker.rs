@@ -28,6 +28,9 @@ pub struct Request {
     pub preview: bool,
     /// Write the frame's files here instead (as `render -o` does), at full quality.
     pub export: Option<PathBuf>,
+    /// Keep the frame on the device where it can be ([`pipeline::resident_frame`]: a
+    /// render without quantization, lines or comparison): the window samples the texture.
+    pub resident: bool,
 }
 
 impl Request {
@@ -46,6 +49,15 @@ impl Request {
     }
 }
 
+/// A frame's picture: in host memory, or a texture on the device.
+#[derive(Debug)]
+pub enum Picture {
+    /// sRGB8, straight alpha.
+    Host(RgbaImage),
+    /// sRGB8 levels, premultiplied, viewable as sRGB (see [`crate::view::shaded::gpu`]).
+    Device(wgpu::Texture),
+}
+
 /// What the worker hands back.
 #[derive(Debug)]
 pub struct Rendered {
@@ -54,7 +66,7 @@ pub struct Rendered {
     /// Whether it was a preview.
     pub preview: bool,
     /// The finished picture and its stage times, or the error's message.
-    pub picture: std::result::Result<(RgbaImage, Timings), String>,
+    pub picture: std::result::Result<(Picture, Timings), String>,
     /// For an export: where the files went, or the error.
     pub exported: Option<std::result::Result<PathBuf, String>>,
 }
@@ -104,10 +116,18 @@ pub fn run(engine: &Engine, request: &Request) -> Rendered {
         let exported = Some(written.map(|_| path.clone()).map_err(|e| e.to_string()));
         return Rendered { generation, preview, picture: Err("exported".into()), exported };
     }
+    let on_device = |v: &pipeline::ViewSpec, s: &Settings| {
+        let plain = !s.stylize.quantize && !v.lines.draw && !s.shading.compare;
+        request.resident && request.verb == Verb::Render && plain
+    };
     let picture = view
         .and_then(|v| {
+            if on_device(&v, &settings) {
+                let (texture, timings) = pipeline::resident_frame(engine, &settings.render_job(v)?, true)?;
+                return Ok((Picture::Device(texture), timings));
+            }
             let frame = pipeline::frame(engine, request.verb, &settings, &v, Extras::default())?;
-            Ok((frame.finished(&v), frame.timings))
+            Ok((Picture::Host(frame.finished(&v)), frame.timings))
         })
         .map_err(|e| e.to_string());
     Rendered { generation, preview, picture, exported: None }

@@ -1,5 +1,7 @@
 //! The shaded view: exposure, tone mapping and the sRGB transfer, once, at the end.
 
+pub mod gpu;
+
 use super::Background;
 use crate::color::to_srgb8;
 use crate::gbuffer::GBuffer;
