@@ -32,7 +32,9 @@ fn main() -> lightwarp::Result<()> {
                 let mut times: Vec<f64> = (0..6)
                     .map(|_| {
                         let t = Instant::now();
-                        if let worker::Picture::Device(t) = worker::run(&engine, &request).picture.expect("a frame").0 {
+                        if let worker::Picture::Device(t) =
+                            worker::run(&engine, &request).picture.expect("a frame").0
+                        {
                             // Wait for the device: read one texel.
                             let _ = lightwarp::gpu::readback::read_texture(&engine.gpu, &t, 4);
                         }
@@ -43,7 +45,11 @@ fn main() -> lightwarp::Result<()> {
                 times.sort_by(f64::total_cmp);
                 times[times.len() / 2]
             };
-            let line = format!("  {name} {w}x{h}: preview {:.0} ms, full {:.0} ms", median(&settings, true, false), median(&settings, false, false));
+            let line = format!(
+                "  {name} {w}x{h}: preview {:.0} ms, full {:.0} ms",
+                median(&settings, true, false),
+                median(&settings, false, false)
+            );
             // Kept on the device (a render with the GPU analysis): wall time until the
             // texture is ready, as the window would wait for it.
             let resident = if preset.verb == lightwarp::Verb::Render && !settings.stylize.quantize {
