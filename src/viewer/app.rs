@@ -187,7 +187,7 @@ impl App {
         let proxy = self.proxy.clone();
         let worker = Worker::new(engine.clone(), move |frame| {
             let _ = proxy.send_event(frame);
-        });
+        })?;
         window.request_redraw();
         Ok(Running {
             window,

@@ -78,13 +78,13 @@ pub struct Worker {
 
 impl Worker {
     /// Starts the thread on `engine`; `deliver` is called from it with each result.
-    pub fn new(engine: Arc<Engine>, deliver: impl Fn(Rendered) + Send + 'static) -> Worker {
+    pub fn new(engine: Arc<Engine>, deliver: impl Fn(Rendered) + Send + 'static) -> crate::Result<Worker> {
         let (requests, incoming) = channel();
         std::thread::Builder::new()
             .name("lightwarp-view-render".into())
             .spawn(move || serve(&engine, &incoming, deliver))
-            .expect("a thread can be started");
-        Worker { requests }
+            .map_err(|e| crate::Error::Invalid(format!("could not start the render thread: {e}")))?;
+        Ok(Worker { requests })
     }
 
     /// Queues `request` (the worker skips those a newer one replaced).
