@@ -77,6 +77,38 @@ fn dragging_the_alpha_slider_changes_the_setting_and_the_next_frame() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn dropping_the_worker_waits_for_its_thread() {
+    // The window closes by dropping the worker; a render still running on the device while
+    // the process exits corrupted the heap on GL (one exit in ten).
+    let engine =
+        std::sync::Arc::new(lightwarp::Engine::new(lightwarp::BackendChoice::Auto).expect("an adapter"));
+    let delivered = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let count = delivered.clone();
+    let w = worker::Worker::new(engine.clone(), move |_| {
+        count.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    })
+    .unwrap();
+    for generation in 0..3 {
+        let mut settings = Settings::default();
+        settings.image.size = Size(64, 48);
+        w.submit(Request {
+            generation,
+            verb: Verb::Render,
+            settings,
+            input: Input::BuiltIn,
+            preview: false,
+            export: None,
+            resident: false,
+        });
+    }
+    drop(w);
+    assert_eq!(std::sync::Arc::strong_count(&delivered), 1, "the thread and its closure are gone");
+    assert_eq!(std::sync::Arc::strong_count(&engine), 1, "the thread let go of the engine");
+    assert!(delivered.load(std::sync::atomic::Ordering::SeqCst) <= 1, "queued frames were skipped");
+}
+
 #[test]
 fn every_option_has_a_control_and_listed_names_are_choices() {
     assert_eq!(

@@ -58,8 +58,10 @@ struct App {
     result: Result<()>,
 }
 
-/// Everything that lives while the window is open.
+/// Everything that lives while the window is open. The worker comes first: fields drop in
+/// order, and its thread must be done with the device before the surface and window go.
 struct Running {
+    worker: Worker,
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
@@ -67,7 +69,6 @@ struct Running {
     egui: egui::Context,
     egui_state: egui_winit::State,
     painter: egui_wgpu::Renderer,
-    worker: Worker,
     controls: Controls,
     input: Input,
     /// The picture shown: an egui texture made from a host picture, or the device
@@ -137,6 +138,13 @@ impl ApplicationHandler<Rendered> for App {
     fn user_event(&mut self, _: &ActiveEventLoop, rendered: Rendered) {
         if let Some(r) = self.running.as_mut() {
             r.received(rendered);
+        }
+    }
+
+    fn exiting(&mut self, _: &ActiveEventLoop) {
+        // The window goes at once; the frame in progress is waited for out of sight.
+        if let Some(r) = self.running.take() {
+            r.window.set_visible(false);
         }
     }
 }

@@ -9,6 +9,7 @@ use crate::view::Hatch;
 use crate::Engine;
 use image::RgbaImage;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
 
@@ -71,30 +72,52 @@ pub struct Rendered {
     pub exported: Option<std::result::Result<PathBuf, String>>,
 }
 
-/// The rendering thread.
+/// The rendering thread. Dropping it waits for the frame in progress: the thread must not
+/// touch the device while the window and the process are torn down (on GL, a render racing
+/// the EGL teardown corrupted the heap about one exit in ten).
 pub struct Worker {
-    requests: Sender<Request>,
+    requests: Option<Sender<Request>>,
+    closing: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Worker {
     /// Starts the thread on `engine`; `deliver` is called from it with each result.
     pub fn new(engine: Arc<Engine>, deliver: impl Fn(Rendered) + Send + 'static) -> crate::Result<Worker> {
         let (requests, incoming) = channel();
-        std::thread::Builder::new()
+        let closing = Arc::new(AtomicBool::new(false));
+        let stop = closing.clone();
+        let thread = std::thread::Builder::new()
             .name("lightwarp-view-render".into())
-            .spawn(move || serve(&engine, &incoming, deliver))
+            .spawn(move || serve(&engine, &incoming, &stop, deliver))
             .map_err(|e| crate::Error::Invalid(format!("could not start the render thread: {e}")))?;
-        Ok(Worker { requests })
+        Ok(Worker { requests: Some(requests), closing, thread: Some(thread) })
     }
 
     /// Queues `request` (the worker skips those a newer one replaced).
     pub fn submit(&self, request: Request) {
-        let _ = self.requests.send(request);
+        if let Some(requests) = &self.requests {
+            let _ = requests.send(request);
+        }
     }
 }
 
-fn serve(engine: &Engine, incoming: &Receiver<Request>, deliver: impl Fn(Rendered)) {
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // `serve` ends after the frame in progress; queued ones are skipped.
+        self.closing.store(true, Ordering::Release);
+        drop(self.requests.take());
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+fn serve(engine: &Engine, incoming: &Receiver<Request>, closing: &AtomicBool, deliver: impl Fn(Rendered)) {
     while let Ok(mut request) = incoming.recv() {
+        if closing.load(Ordering::Acquire) {
+            return;
+        }
         // Only the newest frame matters; an export is never skipped.
         while request.export.is_none() {
             match incoming.try_recv() {
