@@ -20,6 +20,8 @@ struct Shade {
     _pad0: f32,
     _pad1: f32,
     _pad2: f32,
+    frame: vec2<u32>,       // the whole frame's size (eye directions depend on it)
+    origin: vec2<u32>,      // where this G-buffer starts in the frame (a tile's window)
     env_from_view: array<vec4<f32>, 3>, // columns of a 3x3 rotation
 }
 
@@ -78,7 +80,8 @@ fn eye_dir(x: u32, y: u32) -> vec3<f32> {
     if (S.ortho != 0u) {
         return vec3<f32>(0.0, 0.0, 1.0);
     }
-    let ndc = vec2<f32>((f32(x) + 0.5) / f32(S.size.x) * 2.0 - 1.0, 1.0 - (f32(y) + 0.5) / f32(S.size.y) * 2.0);
+    let p = vec2<u32>(x, y) + S.origin;
+    let ndc = vec2<f32>((f32(p.x) + 0.5) / f32(S.frame.x) * 2.0 - 1.0, 1.0 - (f32(p.y) + 0.5) / f32(S.frame.y) * 2.0);
     return -normalize(vec3<f32>(ndc.x * S.tan_half * S.aspect, ndc.y * S.tan_half, -1.0));
 }
 

@@ -9,6 +9,7 @@ use crate::scene::{Camera, Mesh, NormalMode};
 use crate::shading::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
 use crate::stylize::quantize::QuantizePass;
+use crate::tiles::Rect;
 use crate::view::shaded::gpu::ShadedPass;
 use std::sync::{Arc, Mutex};
 
@@ -111,17 +112,8 @@ impl Engine {
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.
     pub fn check_size(&self, width: u32, height: u32) -> Result<()> {
-        let max = self.gpu.max_image_side().min(MAX_SIDE);
-        if width == 0 || height == 0 {
-            return Err(Error::Invalid(format!(
-                "--size {width}x{height}: both sides must be at least 1 pixel"
-            )));
-        }
-        if width > max || height > max {
-            return Err(Error::Invalid(format!(
-                "--size {width}x{height} exceeds this adapter's largest image side ({max} pixels)"
-            )));
-        }
+        self.check_sides(width, height)?;
+
         // Largest single buffer: the descriptor's 16-byte texels.
         let bytes = width as u64 * height as u64 * 16;
         let limit = self.gpu.device.limits().max_storage_buffer_binding_size;
@@ -145,6 +137,32 @@ impl Engine {
             )));
         }
         Ok(())
+    }
+
+    /// Checks an image's sides: at least one pixel, at most the adapter's largest image side
+    /// (a frame's viewport, whose tiles hold parts of it).
+    pub fn check_sides(&self, width: u32, height: u32) -> Result<()> {
+        let max = self.gpu.max_image_side().min(MAX_SIDE);
+        if width == 0 || height == 0 {
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height}: both sides must be at least 1 pixel"
+            )));
+        }
+        if width > max || height > max {
+            return Err(Error::Invalid(format!(
+                "--size {width}x{height} exceeds this adapter's largest image side ({max} pixels)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The side of the largest square window one pass holds: the descriptor's buffer under
+    /// the adapter's binding limit and a frame's memory under the budget.
+    pub fn largest_window(&self) -> Result<u32> {
+        let binding = self.gpu.device.limits().max_storage_buffer_binding_size / 16;
+        let memory = crate::files::memory_budget()? / FRAME_BYTES_PER_PIXEL;
+        let side = (binding.min(memory) as f64).sqrt() as u32;
+        Ok(side.min(self.gpu.max_image_side()).min(MAX_SIDE))
     }
 
     /// The prepared mesh for `key`, made by `make` unless it is the one made last.
@@ -177,8 +195,13 @@ impl Engine {
 
     /// Rasterizes the G-buffer.
     pub fn gbuffer(&self, mesh: &GpuMesh, camera: &Camera) -> Result<GpuGBuffer> {
-        self.check_size(camera.width, camera.height)?;
-        Ok(self.gbuffer.render(&self.gpu, mesh, camera))
+        self.gbuffer_window(mesh, camera, Rect::whole(camera.width, camera.height))
+    }
+
+    /// Rasterizes the `window` of the G-buffer (a tile's, [`crate::tiles`]).
+    pub fn gbuffer_window(&self, mesh: &GpuMesh, camera: &Camera, window: Rect) -> Result<GpuGBuffer> {
+        self.check_size(window.w, window.h)?;
+        Ok(self.gbuffer.render_window(&self.gpu, mesh, camera, window))
     }
 
     /// Runs the descriptor on a G-buffer, leaving it on the GPU.

@@ -8,6 +8,7 @@
 use crate::error::{Error, Result};
 use crate::gpu::{compute, readback, Gpu};
 use crate::scene::{normals, Camera, Mesh, NormalMode};
+use crate::tiles::Rect;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -309,11 +310,72 @@ impl GBufferPass {
 
     /// Rasterizes `mesh` as seen by `camera`.
     pub fn render(&self, gpu: &Gpu, mesh: &GpuMesh, camera: &Camera) -> GpuGBuffer {
-        let device = &gpu.device;
-        let out = GpuGBuffer::create(gpu, camera.width, camera.height, camera.pixel_footprint());
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
+        self.render_window(gpu, mesh, camera, Rect::whole(camera.width, camera.height))
+    }
+
+    /// Rasterizes the `window` of `camera`'s frame (a tile's, [`crate::tiles`]) with the
+    /// same bits as the whole frame has. Rasterizers interpolate relative to the target's
+    /// origin and round the viewport transform to its values, so a viewport moved by a
+    /// window's origin changes the last bits of normals and depth (1e-5 on llvmpipe) and can
+    /// flip the coverage of a sample on an edge. The frame is therefore always drawn in
+    /// blocks of [`RASTER_BLOCK`] pixels on a grid fixed to the frame, each into a target at
+    /// its own origin, and the window is copied out of the blocks it overlaps (a scissor
+    /// keeps each draw to the overlap). A frame of one block is drawn straight into its
+    /// G-buffer, as before tiles.
+    pub fn render_window(&self, gpu: &Gpu, mesh: &GpuMesh, camera: &Camera, window: Rect) -> GpuGBuffer {
+        let out = GpuGBuffer::create(gpu, window.w, window.h, camera.pixel_footprint());
+        let uniform =
+            CameraUniform { view: camera.view.to_cols_array_2d(), proj: camera.proj().to_cols_array_2d() };
+        let ubuf = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.gbuffer.camera"),
+            contents: bytemuck::bytes_of(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() }],
+        });
+        let frame = (camera.width, camera.height);
+        let mut scratch = None;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        for block in blocks(frame, &window) {
+            let Some(overlap) = block.intersection(&window) else { continue };
+            if block == window {
+                self.draw(gpu, &mut enc, (mesh, &bind), &out, (frame, block, block));
+                continue;
+            }
+            let target = scratch.get_or_insert_with(|| {
+                GpuGBuffer::create(gpu, RASTER_BLOCK.min(frame.0), RASTER_BLOCK.min(frame.1), out.footprint)
+            });
+            self.draw(gpu, &mut enc, (mesh, &bind), target, (frame, block, overlap));
+            let from = block.local(&overlap);
+            let to = window.local(&overlap);
+            for (src, dst) in [(&target.texture, &out.texture), (&target.albedo, &out.albedo)] {
+                enc.copy_texture_to_texture(
+                    texel_at(src, from.x, from.y),
+                    texel_at(dst, to.x, to.y),
+                    wgpu::Extent3d { width: overlap.w, height: overlap.h, depth_or_array_layers: 1 },
+                );
+            }
+        }
+        gpu.queue.submit([enc.finish()]);
+        out
+    }
+
+    /// Draws the mesh as `block` of the `frame` into `target` (whose origin is the
+    /// block's), only inside `scissor` (frame pixels).
+    fn draw(
+        &self,
+        gpu: &Gpu,
+        enc: &mut wgpu::CommandEncoder,
+        (mesh, bind): (&GpuMesh, &wgpu::BindGroup),
+        target: &GpuGBuffer,
+        (frame, block, scissor): ((u32, u32), Rect, Rect),
+    ) {
+        let depth = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("lightwarp.gbuffer.depth"),
-            size: out.texture.size(),
+            size: target.texture.size(),
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -321,45 +383,58 @@ impl GBufferPass {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
-        let uniform =
-            CameraUniform { view: camera.view.to_cols_array_2d(), proj: camera.proj().to_cols_array_2d() };
-        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.gbuffer.camera"),
-            contents: bytemuck::bytes_of(&uniform),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lightwarp.gbuffer"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() }],
-        });
-        let color_view = out.texture.create_view(&Default::default());
-        let albedo_view = out.albedo.create_view(&Default::default());
+        let color_view = target.texture.create_view(&Default::default());
+        let albedo_view = target.albedo.create_view(&Default::default());
         let depth_view = depth.create_view(&Default::default());
-        let mut enc = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("lightwarp.gbuffer"),
-                color_attachments: &[Some(clear_target(&color_view)), Some(clear_target(&albedo_view))],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("lightwarp.gbuffer"),
+            color_attachments: &[Some(clear_target(&color_view)), Some(clear_target(&albedo_view))],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.draw(0..mesh.count, 0..1);
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_viewport(-(block.x as f32), -(block.y as f32), frame.0 as f32, frame.1 as f32, 0.0, 1.0);
+        let s = block.local(&scissor);
+        pass.set_scissor_rect(s.x, s.y, s.w, s.h);
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.draw(0..mesh.count, 0..1);
+    }
+}
+
+/// Side of the blocks a frame is rasterized in ([`GBufferPass::render_window`]): frames up
+/// to this size are one block.
+pub const RASTER_BLOCK: u32 = 2048;
+
+/// The blocks of a `frame` that `window` overlaps.
+fn blocks(frame: (u32, u32), window: &Rect) -> Vec<Rect> {
+    let span = |from: u32, len: u32| (from / RASTER_BLOCK)..(from + len).div_ceil(RASTER_BLOCK);
+    let mut out = Vec::new();
+    for by in span(window.y, window.h) {
+        for bx in span(window.x, window.w) {
+            let (x, y) = (bx * RASTER_BLOCK, by * RASTER_BLOCK);
+            out.push(Rect { x, y, w: RASTER_BLOCK.min(frame.0 - x), h: RASTER_BLOCK.min(frame.1 - y) });
         }
-        gpu.queue.submit([enc.finish()]);
-        out
+    }
+    out
+}
+
+/// The texel at (x, y) of `texture`, as a copy's end.
+fn texel_at(texture: &wgpu::Texture, x: u32, y: u32) -> wgpu::TexelCopyTextureInfo<'_> {
+    wgpu::TexelCopyTextureInfo {
+        texture,
+        mip_level: 0,
+        origin: wgpu::Origin3d { x, y, z: 0 },
+        aspect: wgpu::TextureAspect::All,
     }
 }
 

@@ -47,6 +47,7 @@ pub mod settings;
 pub mod shading;
 pub mod style;
 pub mod stylize;
+pub mod tiles;
 pub mod view;
 #[cfg(feature = "viewer")]
 pub mod viewer;

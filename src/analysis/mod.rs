@@ -52,6 +52,19 @@ pub struct AnalysisParams {
     pub crease_angle: (f32, f32),
     /// Per-pixel importance.
     pub importance: Importance,
+    /// Where the G-buffer lies in the whole frame, when it is a tile's window
+    /// ([`crate::tiles`]): the frame's height sets the units and the iteration count, and
+    /// the importance is the frame's.
+    pub window: Option<FrameWindow>,
+}
+
+/// A window of a frame: the frame's size and the window's rectangle in it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameWindow {
+    /// The whole frame's width and height.
+    pub frame: (u32, u32),
+    /// The window.
+    pub rect: crate::tiles::Rect,
 }
 
 impl Default for AnalysisParams {
@@ -64,6 +77,7 @@ impl Default for AnalysisParams {
             silhouette_slope: (4.0, 12.0),
             crease_angle: (15.0, 30.0),
             importance: Importance::Uniform,
+            window: None,
         }
     }
 }
@@ -125,22 +139,49 @@ impl AnalysisParams {
         })
     }
 
-    /// The shader uniforms for a `width` x `height` frame.
+    /// The shader uniforms for a `width` x `height` G-buffer (the whole frame, or the
+    /// window of it that [`AnalysisParams::window`] says).
     pub fn uniforms(&self, width: u32, height: u32, footprint: (f32, f32), has_importance: bool) -> Uniforms {
+        let frame_height = self.window.map_or(height, |w| w.frame.1);
         Uniforms {
             size: [width, height],
-            iterations: self.iterations_for(height),
+            iterations: self.iterations_for(frame_height),
             has_importance: has_importance as u32,
             footprint: [footprint.0, footprint.1],
             slope: [self.silhouette_slope.0, self.silhouette_slope.1],
             angle: [self.crease_angle.0.to_radians(), self.crease_angle.1.to_radians()],
             nz_min: NZ_MIN,
-            per_height: height as f32 / 8.0,
+            per_height: frame_height as f32 / 8.0,
         }
     }
 
-    /// Per-pixel importance in [0, 1] at `width` x `height`, or `None` when uniform.
+    /// The diffusion's standard deviation in pixels of a frame `height` pixels tall.
+    pub fn blur_radius(&self, height: u32) -> f32 {
+        (self.iterations_for(height) as f32 / 2.0).sqrt()
+    }
+
+    /// How far (in pixels) a descriptor value reaches back into the G-buffer: the edge and
+    /// Hessian stencils (one pixel each; the Hessian also reads the conductance one pixel
+    /// away) and the diffusion. The explicit step reaches one pixel per iteration, but its
+    /// kernel (a lattice random walk of variance N/2 per axis) falls as exp(−d²/N): at
+    /// 7 standard deviations it weighs e⁻²⁴·⁵ ≈ 2·10⁻¹¹, far below f32's resolution, so the
+    /// reach is the smaller of the two.
+    pub fn reach(&self, height: u32) -> u32 {
+        let n = self.iterations_for(height);
+        let truncated = (7.0 * self.blur_radius(height)).ceil() as u32;
+        2 + n.min(truncated)
+    }
+
+    /// Per-pixel importance in [0, 1] for a `width` x `height` G-buffer (a window of the
+    /// frame's values when [`AnalysisParams::window`] is set), or `None` when uniform.
     pub fn importance_values(&self, width: u32, height: u32) -> Result<Option<Vec<f32>>> {
+        let Some(w) = self.window else { return self.frame_importance(width, height) };
+        let whole = crate::tiles::Rect::whole(w.frame.0, w.frame.1);
+        Ok(self.frame_importance(w.frame.0, w.frame.1)?.map(|v| whole.crop(&v, &w.rect)))
+    }
+
+    /// Per-pixel importance of a whole `width` x `height` frame.
+    fn frame_importance(&self, width: u32, height: u32) -> Result<Option<Vec<f32>>> {
         match &self.importance {
             Importance::Uniform => Ok(None),
             Importance::Map(path) => load_importance(path, width, height).map(Some),

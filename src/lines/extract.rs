@@ -6,6 +6,7 @@
 //! (Douglas–Peucker) and short fragments dropped.
 
 use crate::gbuffer::GBuffer;
+use crate::tiles::Rect;
 use glam::Vec2;
 use std::collections::HashMap;
 
@@ -129,25 +130,38 @@ impl Default for LineParams {
 }
 
 /// Pixel corner (i, j) as one index in a (w + 1) x (h + 1) lattice.
-type Corner = u32;
+pub(crate) type Corner = u32;
 
 /// Extracts silhouette and crease polylines.
 pub fn extract(gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
-    let cracks = cracks(gb, params);
+    let whole = Rect::whole(gb.width, gb.height);
+    let cracks = cracks(gb, (whole, whole, gb.width), params);
+    outlines(&cracks, gb.width, &|p| depth_at(gb, p), params)
+}
+
+/// The silhouette and crease polylines of `cracks` (in the order a scan of the whole frame
+/// finds them) of a frame `frame_w` pixels wide; `depth` is [`depth_at`] of the frame.
+pub(crate) fn outlines(
+    cracks: &[Crack],
+    frame_w: u32,
+    depth: &dyn Fn(Vec2) -> f32,
+    params: &LineParams,
+) -> Vec<Polyline> {
     let mut out = Vec::new();
     for kind in [LineKind::Silhouette, LineKind::Crease] {
         let edges: Vec<(Corner, Corner)> =
-            cracks.iter().filter(|c| c.2 == kind).map(|c| (c.0, c.1)).collect();
-        out.extend(chain_polylines(edges, &|c| corner_pos(c, gb.width), gb, params, kind));
+            cracks.iter().filter(|c| c.kind == kind).map(|c| (c.a, c.b)).collect();
+        out.extend(chain_polylines(edges, &|c| corner_pos(c, frame_w), depth, params, kind));
     }
     out
 }
 
-/// Edges between nodes (at `pos`) chained into pruned, smoothed, simplified polylines.
+/// Edges between nodes (at `pos`) chained into pruned, smoothed, simplified polylines;
+/// `depth` gives each point's depth.
 pub(crate) fn chain_polylines(
     edges: Vec<(u32, u32)>,
     pos: &dyn Fn(u32) -> Vec2,
-    gb: &GBuffer,
+    depth: &dyn Fn(Vec2) -> f32,
     params: &LineParams,
     kind: LineKind,
 ) -> Vec<Polyline> {
@@ -156,22 +170,37 @@ pub(crate) fn chain_polylines(
         let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| pos(c)).collect();
         smooth(&mut points, chain.closed, params.smoothing);
         let points = simplify(&points, chain.closed, params.tolerance);
-        let depth = points.iter().map(|p| depth_at(gb, *p)).collect();
+        let depth = points.iter().map(|p| depth(*p)).collect();
         out.push(Polyline { points, depth, closed: chain.closed, kind });
     }
     out
 }
 
-/// The nearest surface's depth among the four pixels around a point (0 if none).
-fn depth_at(gb: &GBuffer, p: Vec2) -> f32 {
+impl LineParams {
+    /// How far from a line's nodes [`depth_at`] reads pixels: smoothing makes a point an
+    /// average of the nodes within [`LineParams::smoothing`] steps along its chain (one
+    /// pixel each), and the four pixels around it lie within 1.5 pixels of it.
+    pub fn depth_reach(&self) -> u32 {
+        self.smoothing + 2
+    }
+
+    /// How far beyond a frame's part the G-buffer must be known to find the part's cracks
+    /// and their depths: the cracks' corners lie on the part's border or inside, and
+    /// classifying a crack reads two pixels around it.
+    pub fn reach(&self) -> u32 {
+        (self.depth_reach() + 1).max(2)
+    }
+}
+
+/// The nearest surface's depth among the four pixels around a point (0 if none); `texel`
+/// gives a pixel's depth (0 for background or outside the frame).
+pub(crate) fn depth_near(p: Vec2, texel: impl Fn(i64, i64) -> f32) -> f32 {
     let (x0, y0) = ((p.x - 0.5).floor() as i64, (p.y - 0.5).floor() as i64);
     let mut best = f32::INFINITY;
     for (x, y) in [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)] {
-        if x >= 0 && y >= 0 && x < gb.width as i64 && y < gb.height as i64 {
-            let d = gb.texels[(y as u32 * gb.width + x as u32) as usize][3];
-            if d > 0.0 {
-                best = best.min(d);
-            }
+        let d = texel(x, y);
+        if d > 0.0 {
+            best = best.min(d);
         }
     }
     if best.is_finite() {
@@ -181,29 +210,67 @@ fn depth_at(gb: &GBuffer, p: Vec2) -> f32 {
     }
 }
 
-fn corner_pos(c: Corner, w: u32) -> Vec2 {
+/// [`depth_near`] in a whole frame's G-buffer.
+pub(crate) fn depth_at(gb: &GBuffer, p: Vec2) -> f32 {
+    depth_near(p, |x, y| {
+        let inside = x >= 0 && y >= 0 && x < gb.width as i64 && y < gb.height as i64;
+        if inside {
+            gb.texels[(y as u32 * gb.width + x as u32) as usize][3]
+        } else {
+            0.0
+        }
+    })
+}
+
+pub(crate) fn corner_pos(c: Corner, w: u32) -> Vec2 {
     Vec2::new((c % (w + 1)) as f32, (c / (w + 1)) as f32)
 }
 
-/// Every crack: its two corners and its kind.
-fn cracks(gb: &GBuffer, p: &LineParams) -> Vec<(Corner, Corner, LineKind)> {
+/// A crack: its two corners in the frame's lattice, its kind, and where a scan of the
+/// whole frame finds it (pixel by pixel, the right side before the lower).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Crack {
+    pub(crate) order: u64,
+    pub(crate) a: Corner,
+    pub(crate) b: Corner,
+    pub(crate) kind: LineKind,
+}
+
+/// The cracks of `gb`, the `window` of a frame `frame_w` pixels wide, whose first pixel
+/// lies in `core` (frame pixels; the window holds the two pixels around it that the
+/// classification reads), in scan order.
+pub(crate) fn cracks(gb: &GBuffer, (window, core, frame_w): (Rect, Rect, u32), p: &LineParams) -> Vec<Crack> {
     let (w, h) = (gb.width, gb.height);
-    let corner = |i: u32, j: u32| j * (w + 1) + i;
+    let corner = |i: u32, j: u32| (j + window.y) * (frame_w + 1) + i + window.x;
+    let order = |x: u32, y: u32, lower: u64| {
+        ((y + window.y) as u64 * frame_w as u64 + (x + window.x) as u64) * 2 + lower
+    };
     let cos_crease = p.crease_angle.to_radians().cos();
+    let local = window.local(&core);
     let mut out = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
+    for y in local.y..local.y + local.h {
+        for x in local.x..local.x + local.w {
             let i = (y * w + x) as usize;
             // Right neighbour: the crack is the vertical side at x + 1.
             if x + 1 < w {
                 if let Some(kind) = classify(gb, i, i + 1, 0, cos_crease, p) {
-                    out.push((corner(x + 1, y), corner(x + 1, y + 1), kind));
+                    out.push(Crack {
+                        order: order(x, y, 0),
+                        a: corner(x + 1, y),
+                        b: corner(x + 1, y + 1),
+                        kind,
+                    });
                 }
             }
             // Lower neighbour: the horizontal side at y + 1.
             if y + 1 < h {
                 if let Some(kind) = classify(gb, i, i + w as usize, 1, cos_crease, p) {
-                    out.push((corner(x, y + 1), corner(x + 1, y + 1), kind));
+                    out.push(Crack {
+                        order: order(x, y, 1),
+                        a: corner(x, y + 1),
+                        b: corner(x + 1, y + 1),
+                        kind,
+                    });
                 }
             }
         }

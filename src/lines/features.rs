@@ -10,7 +10,7 @@
 //! are joined cell by cell (marching squares) and then chained, pruned, smoothed and
 //! simplified as the silhouettes and creases are.
 
-use super::extract::{chain_polylines, LineKind, LineParams, Polyline};
+use super::extract::{chain_polylines, depth_at, LineKind, LineParams, Polyline};
 use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
 use glam::Vec2;
@@ -245,7 +245,7 @@ fn lines_of(f: &Field, gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
     let pos = |id: u32| at.get(&id).map_or(Vec2::ZERO, |c| c.0);
     let mut out = Vec::new();
     for (kind, edges) in segments {
-        out.extend(chain_polylines(edges, &pos, gb, params, kind));
+        out.extend(chain_polylines(edges, &pos, &|p| depth_at(gb, p), params, kind));
     }
     out
 }

@@ -7,6 +7,7 @@
 
 pub mod extract;
 pub mod features;
+pub mod stitch;
 pub mod stroke;
 pub mod svg;
 

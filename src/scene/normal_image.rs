@@ -17,6 +17,7 @@
 use crate::error::{Error, Result};
 use crate::gbuffer::{GBuffer, DEFAULT_ALBEDO};
 use crate::scene::{Camera, CameraSpec};
+use crate::tiles::Rect;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -216,10 +217,16 @@ impl NormalImage {
     /// and coverage interpolated bilinearly over the surface pixels only, so supersampling
     /// smooths the outline instead of blurring the background into it.
     pub fn gbuffer(&self, scale: u32) -> GBuffer {
-        let (w, h) = (self.width * scale, self.height * scale);
-        let mut gb = GBuffer::new(w, h, (0.0, 1.0 / h as f32));
+        self.gbuffer_window(scale, Rect::whole(self.width * scale, self.height * scale))
+    }
+
+    /// The `window` of [`NormalImage::gbuffer`]'s frame, pixel for pixel the same.
+    pub fn gbuffer_window(&self, scale: u32, window: Rect) -> GBuffer {
+        let h = self.height * scale;
+        let mut gb = GBuffer::new(window.w, window.h, (0.0, 1.0 / h as f32));
         gb.texels.par_iter_mut().zip(&mut gb.albedo).enumerate().for_each(|(i, (t, a))| {
-            let (x, y) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+            let (col, row) = (window.x + i as u32 % window.w, window.y + i as u32 / window.w);
+            let (x, y) = (col as f32, row as f32);
             // Source pixel coordinates of this pixel's centre.
             let s = Vec2::new((x + 0.5) / scale as f32 - 0.5, (y + 0.5) / scale as f32 - 0.5);
             if let Some((n, d, c)) = self.sample(s) {

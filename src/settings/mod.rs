@@ -128,6 +128,7 @@ settings! {
         size: Size = Size(800, 600); "size", "Image size WxH (normal images keep their own)";
         supersample: u32 = 2, 1 ..= 4; "supersample", "Anti-aliasing: samples per pixel along each axis";
         background: Background = Background::Transparent; "background", "What lies behind the object";
+        tile: Option<u32> = None, 16 ..= 16384; "tile", "Cut the frame into tiles of at most this many output pixels a side (default: only a frame too large for one pass, in tiles as large as the adapter holds)";
     }
     /// The camera. The default is a three-quarter view from the front right and slightly
     /// above, as thumbnails are taken (Blender's default camera sits there too).
@@ -370,6 +371,7 @@ impl Settings {
             },
             device: a.device,
             supersample: self.image.supersample,
+            tile: self.image.tile,
             background: self.image.background,
             lines: LineOverlay {
                 draw: !l.enabled.is_empty(),

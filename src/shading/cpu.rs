@@ -50,7 +50,7 @@ pub fn cpu(gb: &GBuffer, desc: &Descriptor, params: &ShadeParams, lights: &[Ligh
                 return [0.0, 0.0, 0.0, 1.0];
             }
             let (x, y) = (i as u32 % gb.width, i as u32 / gb.width);
-            let e = params.eye(x, y, gb.width, gb.height);
+            let e = params.eye(x, y);
             let base = Vec3::from_slice(&gb.albedo[i][..3]);
             let c = desc.curv[i];
             let l = shade_brdf(params, Vec3::new(t[0], t[1], t[2]), e, base, c, &view_lights);

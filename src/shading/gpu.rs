@@ -73,6 +73,8 @@ struct Uniforms {
     tan_half: f32,
     aspect: f32,
     pad: [f32; 3],
+    frame: [u32; 2],
+    origin: [u32; 2],
     env_from_view: [[f32; 4]; 3],
 }
 
@@ -80,7 +82,7 @@ struct Uniforms {
 const SOURCE: &str =
     concat!(include_str!("../../shaders/warping.wgsl"), "\n", include_str!("../../shaders/shading.wgsl"));
 
-crate::mirrors_wgsl!(MIRROR, Uniforms, 112, "Shade", "shading.wgsl", SOURCE);
+crate::mirrors_wgsl!(MIRROR, Uniforms, 128, "Shade", "shading.wgsl", SOURCE);
 
 /// The compiled shading pipeline.
 pub struct ShadingPass {
@@ -146,6 +148,8 @@ impl ShadingPass {
             tan_half: p.tan_half,
             aspect: p.aspect,
             pad: [0.0; 3],
+            frame: [p.frame.0, p.frame.1],
+            origin: [p.origin.0, p.origin.1],
             env_from_view: cols.map(|c| [c[0], c[1], c[2], 0.0]),
         };
         let ubuf = compute::uniform_buffer(gpu, "lightwarp.shading.params", &u);

@@ -45,6 +45,10 @@ pub struct ShadeParams {
     pub tan_half: f32,
     /// Width / height.
     pub aspect: f32,
+    /// The whole frame's size in pixels (the eye direction through a pixel depends on it).
+    pub frame: (u32, u32),
+    /// Where the shaded G-buffer starts in the frame: (0, 0), or a tile's window.
+    pub origin: (u32, u32),
 }
 
 impl ShadeParams {
@@ -62,7 +66,14 @@ impl ShadeParams {
             ortho,
             tan_half,
             aspect: camera.width as f32 / camera.height as f32,
+            frame: (camera.width, camera.height),
+            origin: (0, 0),
         }
+    }
+
+    /// The same parameters for the G-buffer of `window` of the frame.
+    pub fn in_window(self, window: crate::tiles::Rect) -> ShadeParams {
+        ShadeParams { origin: (window.x, window.y), ..self }
     }
 
     /// The lights turned into view space.
@@ -71,11 +82,13 @@ impl ShadeParams {
         lights.iter().map(|l| Light { dir: (view_from_env * l.dir).normalize(), power: l.power }).collect()
     }
 
-    /// Direction towards the camera through the centre of pixel (x, y) of a w x h image.
-    pub fn eye(&self, x: u32, y: u32, w: u32, h: u32) -> Vec3 {
+    /// Direction towards the camera through the centre of pixel (x, y) of the shaded
+    /// G-buffer (which starts at `origin` in the frame).
+    pub fn eye(&self, x: u32, y: u32) -> Vec3 {
         if self.ortho {
             return Vec3::Z;
         }
+        let (x, y, (w, h)) = (x + self.origin.0, y + self.origin.1, self.frame);
         let ndc = Vec2::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / h as f32 * 2.0);
         -Vec3::new(ndc.x * self.tan_half * self.aspect, ndc.y * self.tan_half, -1.0).normalize()
     }

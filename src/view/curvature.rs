@@ -111,10 +111,14 @@ pub fn decor(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersampl
             hatch::trace(desc, gb, &params, supersample)
         }
     };
-    let (w, h) = (desc.width / supersample, desc.height / supersample);
-    let legend = (style.legend && style.quantity != Quantity::None)
-        .then(|| Legend::layout(w, h, style.quantity, style.colormap(), style.range));
-    Decor { hatching, legend }
+    let size = (desc.width / supersample, desc.height / supersample);
+    Decor { hatching, legend: legend(style, size) }
+}
+
+/// The legend the style asks for on a picture of `size`.
+pub fn legend(style: &CurvatureStyle, (w, h): (u32, u32)) -> Option<Legend> {
+    (style.legend && style.quantity != Quantity::None)
+        .then(|| Legend::layout(w, h, style.quantity, style.colormap(), style.range))
 }
 
 /// max(ws, wc), dilated by a square of `radius` pixels.

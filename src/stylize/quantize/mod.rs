@@ -95,6 +95,14 @@ impl QuantizeParams {
         Ok(())
     }
 
+    /// How far (in pixels) a quantized pixel reaches back into the picture: each bilateral
+    /// iteration by its radius, the DoG by its radius, the luminance gradient that adapts
+    /// the sharpness by one pixel.
+    pub fn reach(&self) -> u32 {
+        let bilateral = self.bilateral.map_or(0, |b| b.iterations as i32 * bilateral_radius(&b));
+        (bilateral + self.dog.as_ref().map_or(0, dog_radius) + 1) as u32
+    }
+
     /// The shader's uniforms for a `w` x `h` picture; each pass sets `axis` and `radius`.
     pub(crate) fn uniforms(&self, w: u32, h: u32) -> Uniforms {
         let d = self.dog.unwrap_or(Dog { sigma_e: 1.0, tau: 1.0, phi_e: 1.0 });

@@ -1,11 +1,14 @@
 //! Whole jobs, as the CLI runs them: load → gbuffer → analysis → (shading → stylize) →
 //! view → export.
 
-use crate::analysis::{cpu, AnalysisParams, Descriptor, GpuDescriptor};
+mod tiled;
+
+use crate::analysis::{cpu, AnalysisParams, Descriptor, FrameWindow, GpuDescriptor};
 use crate::engine::{Engine, PreparedEnv, PreparedMesh};
 use crate::error::{Error, Result};
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
+use crate::lines::stitch::Stitch;
 use crate::lines::{self, stroke, svg, FeatureParams, LineKind, LineKinds, LineParams, LineStyle, Polyline};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Placement, Subdivide};
@@ -13,7 +16,8 @@ use crate::shading::{env_from_world, GpuEnv, ShadeParams};
 use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
 use crate::stylize::quantize::QuantizeParams;
-use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Decor, Tonemap};
+use crate::tiles::Rect;
+use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Decor, Hatch, Tonemap};
 use crate::{export, GBuffer};
 use glam::Vec3;
 use image::RgbaImage;
@@ -21,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
-pub const DEFAULT_MODEL: &str = include_str!("../assets/bunny.obj");
+pub const DEFAULT_MODEL: &str = include_str!("../../assets/bunny.obj");
 
 /// The built-in model as a mesh.
 pub fn default_model() -> Result<Mesh> {
@@ -78,6 +82,8 @@ pub struct ViewSpec {
     pub device: AnalysisDevice,
     /// Samples per pixel along each axis for the picture (anti-aliasing), 1 to 4.
     pub supersample: u32,
+    /// Tile side in output pixels (`None`: tiles only for a frame too large for one pass).
+    pub tile: Option<u32>,
     /// What lies behind the object.
     pub background: Background,
     /// Silhouette and crease lines.
@@ -273,6 +279,8 @@ struct Analysed {
     curv: wgpu::Buffer,
     camera: Camera,
     placement: Placement,
+    /// The part of the frame the buffers hold.
+    window: Rect,
 }
 
 impl ViewSpec {
@@ -313,9 +321,10 @@ impl ViewSpec {
         let k = self.supersample;
         crate::settings::check_range("image.supersample", k)?;
         let (w, h) = self.size;
-        engine.check_size(w, h)?;
-        // The supersampled frame is what the GPU holds; say so in the user's terms.
-        engine.check_size(w * k, h * k).map_err(|e| {
+        engine.check_sides(w, h)?;
+        // The supersampled frame is what the GPU draws (tiles hold parts of it); say so in
+        // the user's terms.
+        engine.check_sides(w * k, h * k).map_err(|e| {
             let why = e.to_string().replace(&format!("--size {}x{} ", w * k, h * k), "");
             Error::Invalid(format!(
                 "--size {w}x{h} at --supersample {k} renders {}x{}, which {why}",
@@ -402,17 +411,22 @@ impl ViewSpec {
         })
     }
 
+    /// The line settings at the G-buffer's resolution (`supersample` times the output's).
+    fn line_params(&self) -> LineParams {
+        let k = self.supersample as f32;
+        let p = &self.lines.params;
+        LineParams {
+            tolerance: p.tolerance * k,
+            min_length: p.min_length * k,
+            creases: self.lines.kinds.has(LineKind::Crease),
+            ..*p
+        }
+    }
+
     /// Lines found in a G-buffer rendered at `k` times the output size (and its descriptor,
     /// for ridges, valleys and suggestive contours), in output pixels.
     fn find_lines(&self, gb: &GBuffer, desc: Option<&Descriptor>) -> Vec<Polyline> {
-        let k = self.supersample as f32;
-        let (p, kinds) = (&self.lines.params, self.lines.kinds);
-        let params = LineParams {
-            tolerance: p.tolerance * k,
-            min_length: p.min_length * k,
-            creases: kinds.has(LineKind::Crease),
-            ..*p
-        };
+        let (params, kinds) = (self.line_params(), self.lines.kinds);
         let mut found: Vec<Polyline> = if kinds.has(LineKind::Silhouette) || kinds.has(LineKind::Crease) {
             lines::extract(gb, &params).into_iter().filter(|l| kinds.has(l.kind)).collect()
         } else {
@@ -426,15 +440,14 @@ impl ViewSpec {
         if let (true, Some(desc)) = (features.any(), desc) {
             found.splice(0..0, lines::features::extract(gb, desc, &features, &params));
         }
-        stroke::scaled(found, 1.0 / k)
+        stroke::scaled(found, 1.0 / self.supersample as f32)
     }
 
-    /// The lines of an analysed view when the view draws them or `extras` asks.
-    fn lines_if(&self, extras: Extras, a: &Analysed, timings: &mut Timings) -> Vec<Polyline> {
-        match extras.lines || self.lines.draw {
-            true => timings.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
-            false => vec![],
-        }
+    /// The silhouettes and creases a tiled frame gathered, in output pixels.
+    fn stitched_lines(&self, stitch: Stitch) -> Vec<Polyline> {
+        let kinds = self.lines.kinds;
+        let found = stitch.outlines(&self.line_params()).into_iter().filter(|l| kinds.has(l.kind)).collect();
+        stroke::scaled(found, 1.0 / self.supersample as f32)
     }
 
     /// Whether the lines need the descriptor.
@@ -502,13 +515,15 @@ impl ViewSpec {
         self.lines.draw || self.lines.svg.is_some() || extension(output) == "svg"
     }
 
-    /// The G-buffer at `scale` times the output size, on both sides, its camera and how the
-    /// model was moved for it (lengths in the G-buffer are in moved units).
+    /// The `window` of the G-buffer at `scale` times the output size, its camera (of the
+    /// whole frame) and how the model was moved for it (lengths in the G-buffer are in
+    /// moved units).
     fn gbuffer(
         &self,
         engine: &Engine,
         subject: &Subject,
         scale: u32,
+        window: Rect,
         timings: &mut Timings,
     ) -> Result<(Camera, GpuGBuffer, GBuffer, Placement)> {
         let (w, h) = (self.size.0 * scale, self.size.1 * scale);
@@ -516,13 +531,13 @@ impl ViewSpec {
         let out = match subject {
             Subject::Mesh(prepared) => {
                 let camera = self.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?;
-                let gpu_gb = engine.gbuffer(&prepared.mesh, &camera)?;
+                let gpu_gb = engine.gbuffer_window(&prepared.mesh, &camera, window)?;
                 let gb = gpu_gb.download(&engine.gpu)?;
                 (camera, gpu_gb, gb, prepared.placement)
             }
             Subject::Image(image) => {
-                engine.check_size(w, h)?;
-                let gb = image.gbuffer(scale);
+                engine.check_size(window.w, window.h)?;
+                let gb = image.gbuffer_window(scale, window);
                 (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb, Placement::IDENTITY)
             }
         };
@@ -530,29 +545,35 @@ impl ViewSpec {
         Ok(out)
     }
 
-    /// G-buffer and descriptor at `scale` times the output size.
+    /// G-buffer and descriptor of `window` of the frame at `scale` times the output size.
     fn analyse(
         &self,
         engine: &Engine,
         subject: &Subject,
         scale: u32,
+        window: Rect,
         timings: &mut Timings,
     ) -> Result<Analysed> {
-        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale, timings)?;
+        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale, window, timings)?;
+        let frame = (self.size.0 * scale, self.size.1 * scale);
+        let params = AnalysisParams {
+            window: (window != Rect::whole(frame.0, frame.1)).then_some(FrameWindow { frame, rect: window }),
+            ..self.analysis.clone()
+        };
         let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
-                let desc = cpu::descriptor(&gb, &self.analysis)?;
+                let desc = cpu::descriptor(&gb, &params)?;
                 let curv = GpuDescriptor::upload_curv(&engine.gpu, &desc);
                 (desc, curv)
             }
             _ => {
-                let g = engine.analyse(&gpu_gb, &self.analysis, None)?;
+                let g = engine.analyse(&gpu_gb, &params, None)?;
                 (g.download(&engine.gpu)?, g.curv)
             }
         };
         timings.add("analysis", t);
-        Ok(Analysed { gpu_gb, gb, desc, curv, camera, placement })
+        Ok(Analysed { gpu_gb, gb, desc, curv, camera, placement, window })
     }
 }
 
@@ -703,15 +724,31 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let subject = v.prepare(engine, None)?;
     let k = v.supersample;
     let mut timings = Timings::default();
-    let a = v.analyse(engine, &subject, k, &mut timings)?;
     let style = CurvatureStyle { background: v.background, ..job.style };
-    let picture = timings.time("view", || view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k));
-    let lines = v.lines_if(extras, &a, &mut timings);
+    // The view's ink is dilated by half a pixel's samples.
+    let plan = v.plan(engine, k, v.halo(k, extras, k / 2), 0)?;
+    if style.hatch != Hatch::None && !plan.is_whole() {
+        return Err(Error::Invalid(format!(
+            "--size {}x{} is rendered in {} tiles, and hatching across tiles is not built yet",
+            v.size.0,
+            v.size.1,
+            plan.tiles.len()
+        )));
+    }
+    let mut picture = RgbaImage::new(v.size.0, v.size.1);
+    let mut decor = Decor { hatching: vec![], legend: curvature::legend(&style, v.size) };
+    let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
+        let window = t.time("view", || view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k));
+        tiled::paste_picture(&mut picture, &tile.core, &tiled::core_of(&window, &a.window, k, &tile.core));
+        if plan.is_whole() {
+            decor = t.time("view", || curvature::decor(&a.desc, &a.gb, &style, k));
+        }
+        Ok(())
+    })?;
     let mut frame = Frame::new(crate::Verb::Curvature, picture, lines);
-    frame.decor = timings.time("view", || curvature::decor(&a.desc, &a.gb, &style, k));
+    frame.decor = decor;
     if extras.descriptor {
-        let a = if k == 1 { a } else { v.analyse(engine, &subject, 1, &mut timings)? };
-        frame.descriptor = Some((a.gb.in_model_units(&a.placement), a.desc));
+        frame.descriptor = Some(v.output_descriptor(engine, &subject, &mut timings)?);
     }
     frame.timings = timings;
     Ok(frame)
@@ -774,12 +811,12 @@ impl RenderJob {
     fn shade(
         &self,
         engine: &Engine,
-        (gb, curv, camera): (&GpuGBuffer, &wgpu::Buffer, &Camera),
+        (gb, curv, camera, window): (&GpuGBuffer, &wgpu::Buffer, &Camera, Rect),
         env: &PreparedEnv,
         (alpha, gamma): (f32, f32),
     ) -> Result<wgpu::Buffer> {
         let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
-        let params = ShadeParams::new(alpha, self.material, camera, frame);
+        let params = ShadeParams::new(alpha, self.material, camera, frame).in_window(window);
         let radiance = engine.shading.run(&engine.gpu, gb, curv, &env.env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
@@ -805,28 +842,43 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let mut timings = Timings::default();
-    let a = v.analyse(engine, &subject, k, &mut timings)?;
-    let lines = v.lines_if(extras, &a, &mut timings);
-    let radiance = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
-        let radiance = job.shade(engine, (&a.gpu_gb, &a.curv, &a.camera), &prepared_env, (alpha, gamma))?;
-        Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
-    };
-    let picture = |values: &[[f32; 4]]| -> Result<RgbaImage> {
-        let picture = view::downsample(&shaded::render(values, &a.gb, job.tonemap, v.background), k);
-        match &job.quantize {
-            Some(q) => quantize_image(engine, &picture, q, v.device),
-            None => Ok(picture),
+    let plan = v.plan(engine, k, v.halo(k, extras, 0), job.quantize.as_ref().map_or(0, |q| q.reach()))?;
+    let (w, h) = v.size;
+    let mut picture = RgbaImage::new(w, h);
+    let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
+    let mut radiance = extras.radiance.then(|| vec![[0.0f32; 4]; (w * h) as usize]);
+    let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
+        let shade = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
+            let on = (&a.gpu_gb, &a.curv, &a.camera, a.window);
+            let radiance = job.shade(engine, on, &prepared_env, (alpha, gamma))?;
+            Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
+        };
+        // The window's picture, then the region that quantization reads, then the core.
+        let finish = |values: &[[f32; 4]]| -> Result<RgbaImage> {
+            let window = view::downsample(&shaded::render(values, &a.gb, job.tonemap, v.background), k);
+            let region = tiled::core_of(&window, &a.window, k, &tile.region);
+            let region = match &job.quantize {
+                Some(q) => quantize_image(engine, &region, q, v.device)?,
+                None => region,
+            };
+            Ok(tiled::core_of(&region, &tile.region.scaled(k), k, &tile.core))
+        };
+        let values = t.time("shading", || shade(job.alpha, job.gamma))?;
+        tiled::paste_picture(&mut picture, &tile.core, &t.time("stylize", || finish(&values))?);
+        if let Some(r) = &mut radiance {
+            let window = a.window.scaled_down(k);
+            let part = window.crop(&shaded::downsample_radiance(&values, &a.gb, k), &tile.core);
+            crate::tiles::paste(r, w, &tile.core, &part);
         }
-    };
-    let values = timings.time("shading", || radiance(job.alpha, job.gamma))?;
-    let mut frame = Frame::new(crate::Verb::Render, timings.time("stylize", || picture(&values))?, lines);
-    if extras.radiance {
-        frame.radiance = Some(shaded::downsample_radiance(&values, &a.gb, k));
-    }
-    if job.compare {
-        let unwarped = timings.time("shading", || radiance(0.0, 0.0))?;
-        frame.unwarped = Some(timings.time("stylize", || picture(&unwarped))?);
-    }
+        if let Some(u) = &mut unwarped {
+            let values = t.time("shading", || shade(0.0, 0.0))?;
+            tiled::paste_picture(u, &tile.core, &t.time("stylize", || finish(&values))?);
+        }
+        Ok(())
+    })?;
+    let mut frame = Frame::new(crate::Verb::Render, picture, lines);
+    frame.unwarped = unwarped;
+    frame.radiance = radiance;
     frame.warnings = prepared_env.warnings.clone();
     frame.timings = timings;
     Ok(frame)
@@ -855,9 +907,10 @@ pub fn resident_frame(
     let k = v.supersample;
     let mut timings = Timings::default();
     let t = std::time::Instant::now();
+    let whole = Rect::whole(v.size.0 * k, v.size.1 * k);
     let (gb, camera) = match v.prepare(engine, job.color)? {
         Subject::Mesh(prepared) => {
-            let (w, h) = (v.size.0 * k, v.size.1 * k);
+            let (w, h) = (whole.w, whole.h);
             let camera = v.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?;
             (engine.gbuffer(&prepared.mesh, &camera)?, camera)
         }
@@ -865,8 +918,8 @@ pub fn resident_frame(
     };
     timings.add("gbuffer", t);
     let curv = timings.time("analysis", || engine.analyse(&gb, &v.analysis, None))?.curv;
-    let radiance =
-        timings.time("shading", || job.shade(engine, (&gb, &curv, &camera), &env, (job.alpha, job.gamma)))?;
+    let radiance = timings
+        .time("shading", || job.shade(engine, (&gb, &curv, &camera, whole), &env, (job.alpha, job.gamma)))?;
     let picture = timings.time("view", || {
         engine.shaded.run(&engine.gpu, &gb, &radiance, (job.tonemap, v.background), (k, premultiplied))
     });
@@ -945,12 +998,25 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     let subject = v.prepare(engine, None)?;
     let (w, h) = v.size;
     let mut timings = Timings::default();
+    let k = v.supersample;
+    let extras = Extras { lines: true, ..Default::default() };
     let lines = if v.lines_need_descriptor() {
-        let a = v.analyse(engine, &subject, v.supersample, &mut timings)?;
-        timings.time("lines", || v.find_lines(&a.gb, Some(&a.desc)))
+        let plan = v.plan(engine, k, v.halo(k, extras, 0), 0)?;
+        v.each_tile(engine, &subject, (&plan, extras), &mut timings, |_, _, _| Ok(()))?
     } else {
-        let gb = v.gbuffer(engine, &subject, v.supersample, &mut timings)?.2;
-        timings.time("lines", || v.find_lines(&gb, None))
+        // Silhouettes and creases need the G-buffer alone.
+        let plan = v.plan(engine, k, v.line_params().reach(), 0)?;
+        if plan.is_whole() {
+            let gb = v.gbuffer(engine, &subject, k, plan.tiles[0].window, &mut timings)?.2;
+            timings.time("lines", || v.find_lines(&gb, None))
+        } else {
+            let mut stitch = Stitch::new((w * k, h * k));
+            for tile in &plan.tiles {
+                let gb = v.gbuffer(engine, &subject, k, tile.window, &mut timings)?.2;
+                timings.time("lines", || stitch.add(&gb, tile.window, tile.core.scaled(k), &v.line_params()));
+            }
+            timings.time("lines", || v.stitched_lines(stitch))
+        }
     };
     let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
     let picture = timings.time("lines", || stroke::draw_over(&canvas, &lines, &v.lines.style));

@@ -1,0 +1,182 @@
+//! Frames in tiles ([`crate::tiles`]): how a view's frame is cut, and the loop that analyses
+//! each tile's window and hands it to the verb.
+
+use super::{Analysed, Extras, Subject, Timings, ViewSpec};
+use crate::analysis::Descriptor;
+use crate::engine::Engine;
+use crate::error::{Error, Result};
+use crate::lines::stitch::Stitch;
+use crate::lines::Polyline;
+use crate::tiles::{paste, Plan, Rect, Tile};
+use crate::GBuffer;
+use image::RgbaImage;
+
+impl ViewSpec {
+    /// How far, in pixels of the frame at `scale`, a pixel of the descriptor reaches back
+    /// into the G-buffer.
+    pub(super) fn analysis_reach(&self, scale: u32) -> u32 {
+        self.analysis.reach(self.size.1 * scale)
+    }
+
+    /// The halo (frame pixels at `scale`) of a frame whose view reads `view_reach` pixels
+    /// around each pixel of the descriptor: the descriptor's reach plus the view's, or the
+    /// lines' when they need more.
+    pub(super) fn halo(&self, scale: u32, extras: Extras, view_reach: u32) -> u32 {
+        let lines = if extras.lines || self.lines.draw { self.line_params().reach() } else { 0 };
+        (self.analysis_reach(scale) + view_reach).max(lines)
+    }
+
+    /// How the frame at `scale` times the output size is cut: whole when it fits one pass
+    /// and no tile side is asked for, else into tiles whose windows fit, each grown by
+    /// `halo` frame pixels (what the descriptor, the view and the lines reach) and
+    /// `output_halo` output pixels (what the picture's own filters reach).
+    pub(super) fn plan(&self, engine: &Engine, scale: u32, halo: u32, output_halo: u32) -> Result<Plan> {
+        let (w, h) = self.size;
+        if self.tile.is_none() && engine.check_size(w * scale, h * scale).is_ok() {
+            return Ok(Plan::whole(self.size, scale));
+        }
+        // What rounding in `Plan::new` may add to the halos, on both sides.
+        let margin = 2 * (halo + 2 * scale) + 2 * (output_halo + 1) * scale;
+        let side = match self.tile {
+            Some(side) => side,
+            None => engine.largest_window()?.saturating_sub(margin) / scale,
+        };
+        let plan = Plan::new(self.size, scale, side, output_halo, halo);
+        let (ww, wh) = plan.largest_window();
+        engine.check_size(ww, wh).map_err(|e| {
+            let why = e.to_string().replace(&format!("--size {ww}x{wh} "), "");
+            let asked = match self.tile {
+                Some(t) => format!("--tile {t}"),
+                None => format!("--size {w}x{h}"),
+            };
+            Error::Invalid(format!(
+                "{asked} at --supersample {scale} needs windows of {ww}x{wh} pixels (tiles with a halo of \
+                 {} pixels for --scale {}), which {why}; a smaller --tile or --scale helps",
+                plan.halo, self.analysis.scale
+            ))
+        })?;
+        Ok(plan)
+    }
+
+    /// Analyses the window of every tile of `plan` in turn and hands it to `each`; returns
+    /// the lines the view draws or `extras` asks for (silhouettes and creases stitched
+    /// across tiles).
+    pub(super) fn each_tile(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        (plan, extras): (&Plan, Extras),
+        timings: &mut Timings,
+        mut each: impl FnMut(&Tile, &Analysed, &mut Timings) -> Result<()>,
+    ) -> Result<Vec<Polyline>> {
+        let wants_lines = extras.lines || self.lines.draw;
+        let frame = (plan.output.0 * plan.supersample, plan.output.1 * plan.supersample);
+        let mut stitch = (wants_lines && !plan.is_whole()).then(|| Stitch::new(frame));
+        if stitch.is_some() && self.lines_need_descriptor() {
+            let (w, h) = self.size;
+            return Err(Error::Invalid(format!(
+                "--size {w}x{h} is rendered in {} tiles, and ridges, valleys and suggestive contours \
+                 across tiles are not built yet: draw silhouettes and creases, or render at most {}x{}",
+                plan.tiles.len(),
+                plan.tiles[0].core.w,
+                plan.tiles[0].core.h
+            )));
+        }
+        let (mut total, mut lines) = (Timings::default(), vec![]);
+        for tile in &plan.tiles {
+            let mut t = Timings::default();
+            let a = self.analyse(engine, subject, plan.supersample, tile.window, &mut t)?;
+            match &mut stitch {
+                Some(s) => t.time("lines", || {
+                    s.add(&a.gb, a.window, tile.core.scaled(plan.supersample), &self.line_params())
+                }),
+                None if wants_lines => lines = t.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
+                None => {}
+            }
+            each(tile, &a, &mut t)?;
+            total.accumulate(t);
+        }
+        if let Some(s) = stitch {
+            lines = total.time("lines", || self.stitched_lines(s));
+        }
+        timings.0.extend(total.0);
+        Ok(lines)
+    }
+
+    /// The G-buffer (in model units) and the descriptor at the output size, assembled
+    /// from tiles when the frame is cut.
+    pub(super) fn output_descriptor(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        timings: &mut Timings,
+    ) -> Result<(GBuffer, Descriptor)> {
+        let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
+        let mut out = Assembled::new(self.size);
+        self.each_tile(engine, subject, (&plan, Extras::default()), timings, |tile, a, _| {
+            out.add(tile, a);
+            Ok(())
+        })?;
+        Ok((out.gb, out.desc))
+    }
+}
+
+/// A G-buffer and descriptor at the output size, filled tile by tile.
+pub(super) struct Assembled {
+    gb: GBuffer,
+    desc: Descriptor,
+}
+
+impl Assembled {
+    pub(super) fn new((w, h): (u32, u32)) -> Assembled {
+        let n = (w * h) as usize;
+        Assembled {
+            gb: GBuffer::new(w, h, (0.0, 0.0)),
+            desc: Descriptor {
+                width: w,
+                height: h,
+                edges: vec![[0.0; 4]; n],
+                g: vec![[0.0; 2]; n],
+                curv: vec![[0.0; 4]; n],
+            },
+        }
+    }
+
+    /// Copies the core of `tile` out of `a` (analysed at the output size).
+    pub(super) fn add(&mut self, tile: &Tile, a: &Analysed) {
+        let gb = a.gb.clone().in_model_units(&a.placement);
+        let (win, core, w) = (&a.window, &tile.core, self.gb.width);
+        self.gb.footprint = gb.footprint;
+        paste(&mut self.gb.texels, w, core, &win.crop(&gb.texels, core));
+        paste(&mut self.gb.albedo, w, core, &win.crop(&gb.albedo, core));
+        paste(&mut self.desc.edges, w, core, &win.crop(&a.desc.edges, core));
+        paste(&mut self.desc.g, w, core, &win.crop(&a.desc.g, core));
+        paste(&mut self.desc.curv, w, core, &win.crop(&a.desc.curv, core));
+    }
+}
+
+/// The pixels of `core` (output pixels) out of `picture`, the picture of `window` (frame
+/// pixels at `scale` times the output) filtered down to output pixels.
+pub(super) fn core_of(picture: &RgbaImage, window: &Rect, scale: u32, core: &Rect) -> RgbaImage {
+    let at = Rect { x: window.x / scale, y: window.y / scale, w: picture.width(), h: picture.height() }
+        .local(core);
+    image::imageops::crop_imm(picture, at.x, at.y, at.w, at.h).to_image()
+}
+
+/// Pastes a tile's `part` (the core's pixels) into the output `picture`.
+pub(super) fn paste_picture(picture: &mut RgbaImage, core: &Rect, part: &RgbaImage) {
+    image::imageops::replace(picture, part, core.x as i64, core.y as i64);
+}
+
+impl Timings {
+    /// Adds `tile`'s times to these, stage by stage (every tile runs the same stages).
+    fn accumulate(&mut self, tile: Timings) {
+        if self.0.is_empty() {
+            *self = tile;
+            return;
+        }
+        for (mine, (_, ms)) in self.0.iter_mut().zip(tile.0) {
+            mine.1 += ms;
+        }
+    }
+}
