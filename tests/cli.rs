@@ -536,16 +536,30 @@ fn bench_runs_and_names_the_adapter() {
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
-fn a_frame_over_the_memory_budget_is_refused_before_any_work() {
+fn a_frame_over_the_memory_budget_is_tiled_or_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("big.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
-        .args(["render", "-o", png.to_str().unwrap(), "--size", "2000x2000"])
-        .env("LIGHTWARP_MEMORY_MIB", "100")
-        .output()
-        .unwrap();
+    let run = |mib: &str| {
+        Command::new(env!("CARGO_BIN_EXE_lightwarp"))
+            .args(["render", "-o", png.to_str().unwrap(), "--size", "1200x1200", "--supersample", "1"])
+            .args(["--scale", "0.001"])
+            .env("LIGHTWARP_MEMORY_MIB", mib)
+            .output()
+            .unwrap()
+    };
+    // The picture (12 MB) fits; one pass over it would need 288 MB: tiles.
+    let out = run("100");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(image::open(&png).unwrap().dimensions(), (1200, 1200));
+    std::fs::remove_file(&png).unwrap();
+    // Not even the picture fits.
+    let out = run("10");
     assert_eq!(out.status.code(), Some(2));
-    assert!(error_line(&out).contains("MiB budget"), "{}", error_line(&out));
+    assert!(
+        error_line(&out).contains("MiB for the picture, more than the 10 MiB budget"),
+        "{}",
+        error_line(&out)
+    );
     assert!(!png.exists());
 }
 

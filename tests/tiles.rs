@@ -3,8 +3,11 @@
 
 mod common;
 
-use lightwarp::scene::{CameraSpec, NormalMode};
+use glam::Vec3;
+use lightwarp::scene::{procedural, CameraSpec, NormalMode};
+use lightwarp::settings::{Settings, Size, Verb};
 use lightwarp::tiles::Rect;
+use lightwarp::{pipeline, Extras, Input};
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
@@ -39,4 +42,148 @@ fn a_window_of_the_gbuffer_is_the_frames_pixels() {
             }
         }
     }
+}
+
+/// The frame of `verb` with `settings`, whole and cut into tiles of `tile` output pixels:
+/// (picture as written, SVG) of each.
+fn whole_and_tiled(
+    e: &lightwarp::Engine,
+    verb: Verb,
+    settings: &Settings,
+    input: &Input,
+    tile: u32,
+) -> [(image::RgbaImage, String); 2] {
+    [None, Some(tile)].map(|tile| {
+        let mut s = settings.clone();
+        s.image.tile = tile;
+        let view = s.view(input, None, None).unwrap();
+        let frame = pipeline::frame(e, verb, &s, &view, Extras { lines: true, ..Default::default() })
+            .unwrap_or_else(|err| panic!("{verb:?} tiles {tile:?}: {err}"));
+        (frame.finished(&view), frame.svg(&view).unwrap())
+    })
+}
+
+fn preset(name: &str, verb: Verb) -> Settings {
+    let mut s = Settings::default();
+    lightwarp::style::load(name).unwrap().apply(&mut s, verb).unwrap();
+    s.image.size = Size(300, 200);
+    s
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn every_preset_in_64_pixel_tiles_is_the_frame_in_one_piece() {
+    let fandisk = Input::Mesh(common::data("fandisk.obj"));
+    for e in common::engines() {
+        for (name, _) in lightwarp::style::BUILTIN.iter().filter(|(n, _)| *n != "hatch") {
+            for input in [&Input::BuiltIn, &fandisk] {
+                let [whole, tiled] = whole_and_tiled(e, Verb::Render, &preset(name, Verb::Render), input, 64);
+                let covered = whole.0.pixels().filter(|p| p[3] > 0).count();
+                assert!(covered > 300 * 200 / 10, "{name}: the model is in the picture");
+                assert!(
+                    whole.0 == tiled.0,
+                    "{} {name} {input:?}: the tiled picture differs",
+                    common::name(e)
+                );
+                assert!(whole.1 == tiled.1, "{} {name} {input:?}: the tiled lines differ", common::name(e));
+            }
+        }
+        // The other verbs, and the analysis on the device as well as its twin.
+        let mut gpu = preset("glossy", Verb::Render);
+        gpu.set("analysis.device", &toml::Value::String("gpu".into())).unwrap();
+        let cases = [
+            (Verb::Curvature, preset("curvature", Verb::Curvature)),
+            (Verb::Lines, preset("technical", Verb::Lines)),
+            (Verb::Render, gpu),
+        ];
+        for (verb, s) in cases {
+            let [whole, tiled] = whole_and_tiled(e, verb, &s, &fandisk, 64);
+            assert!(whole == tiled, "{} {verb:?}: the tiled frame differs", common::name(e));
+        }
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_normal_image_in_tiles_is_the_image_in_one_piece() {
+    let input = Input::from_path(&common::data("normalmaps/tile_0000.webp"));
+    let mut s = preset("glossy", Verb::Render);
+    s.image.supersample = 1;
+    for e in common::engines() {
+        let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &input, 100);
+        assert_eq!(whole.0.dimensions(), (512, 512), "a normal image keeps its size");
+        assert!(whole == tiled, "{}: the tiled normal image differs", common::name(e));
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_spheres_outline_cut_by_four_tiles_is_one_closed_path_of_two_pi_r() {
+    let sphere = procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400);
+    let input = Input::MeshData(std::sync::Arc::new(sphere));
+    let mut s = Settings::default();
+    s.image.size = Size(400, 400);
+    s.image.tile = Some(200); // four tiles, meeting at the sphere's centre
+    s.camera.ortho = true;
+    s.camera.ortho_height = Some(2.0);
+    s.camera.azimuth = 0.0;
+    s.camera.elevation = 0.0;
+    let view = s.view(&input, None, None).unwrap();
+    for e in common::engines() {
+        let lines = pipeline::frame(e, Verb::Lines, &s, &view, Extras::default()).unwrap().lines;
+        assert_eq!(lines.len(), 1, "{}: {} paths", common::name(e), lines.len());
+        let want = 2.0 * std::f32::consts::PI * 0.8 * 200.0;
+        let err = (lines[0].length() - want).abs() / want;
+        assert!(lines[0].closed, "{}: the outline is closed", common::name(e));
+        assert!(
+            err < 0.02,
+            "{}: {} px against 2πr = {want} ({:.2} %)",
+            common::name(e),
+            lines[0].length(),
+            err * 100.0
+        );
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_halo_shorter_than_the_diffusion_is_within_one_level() {
+    // At scale 0.03 a 200-pixel-tall frame (supersampled twice) runs 288 iterations, and the
+    // halo stops at 7 standard deviations (84 pixels): the kernel beyond weighs 2e-11.
+    let mut s = preset("glossy", Verb::Render);
+    s.analysis.scale = 0.03;
+    s.lines.enabled = lightwarp::lines::LineKinds::NONE;
+    let view = s.view(&Input::BuiltIn, None, None).unwrap();
+    assert!(view.analysis.reach(400) < view.analysis.iterations_for(400), "the halo is truncated");
+    for e in common::engines() {
+        let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &Input::BuiltIn, 128);
+        let most = whole
+            .0
+            .pixels()
+            .zip(tiled.0.pixels())
+            .map(|(a, b)| (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap())
+            .max()
+            .unwrap();
+        assert!(most <= 1, "{}: tiles differ by {most} levels", common::name(e));
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn tiles_that_cannot_be_made_are_refused_in_the_users_terms() {
+    let e = &common::engines()[0];
+    let frame_err = |s: &Settings| {
+        let view = s.view(&Input::BuiltIn, None, None).unwrap();
+        pipeline::frame(e, Verb::Render, s, &view, Extras::default()).unwrap_err().to_string()
+    };
+    let mut hatch = preset("hatch", Verb::Curvature);
+    hatch.image.tile = Some(64);
+    let view = hatch.view(&Input::BuiltIn, None, None).unwrap();
+    let err = pipeline::frame(e, Verb::Curvature, &hatch, &view, Extras::default()).unwrap_err().to_string();
+    assert!(err.contains("hatching across tiles"), "{err}");
+    // A frame too wide for the adapter's largest image, in the size the user asked for.
+    let mut wide = preset("glossy", Verb::Render);
+    wide.image.size = Size(10000, 100);
+    let err = frame_err(&wide);
+    assert!(err.contains("--size 10000x100 at --supersample 2"), "{err}");
 }

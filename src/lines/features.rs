@@ -13,6 +13,7 @@
 use super::extract::{chain_polylines, depth_at, LineKind, LineParams, Polyline};
 use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
+use crate::tiles::Rect;
 use glam::Vec2;
 use std::collections::HashMap;
 
@@ -63,6 +64,13 @@ impl FeatureParams {
     pub fn any(&self) -> bool {
         self.ridges || self.valleys || self.suggestive
     }
+
+    /// How far beyond a frame's part the G-buffer and the silhouette and crease weights
+    /// must be known to find the part's lines: the margin's dilation, the fields' stencils
+    /// (one pixel), the cells' far sides (one) and the weights' own stencil (one).
+    pub fn reach(&self) -> u32 {
+        self.margin.max(4.0).round() as u32 + 4
+    }
 }
 
 /// Below this (|κ1| − |κ2|) / (|κ1| + |κ2|) the principal directions are not followed.
@@ -80,13 +88,60 @@ struct Field {
 
 /// Feature polylines in the pixels of `gb` (the descriptor's size).
 pub fn extract(gb: &GBuffer, desc: &Descriptor, params: &FeatureParams, lines: &LineParams) -> Vec<Polyline> {
-    let mut out = Vec::new();
+    let whole = Rect::whole(gb.width, gb.height);
+    let found = segments(gb, desc, params, (whole, whole, (gb.width, gb.height)));
+    found.lines(lines, &|p| depth_at(gb, p))
+}
+
+/// The segments of feature lines joined in cells, with their ends' positions, in frame
+/// terms: side ids `2i` (between frame pixel `i` and its right neighbour) and `2i + 1` (its
+/// lower one), and for each segment where a scan of the whole frame finds it.
+#[derive(Debug, Default)]
+pub(crate) struct Segments {
+    pub(crate) at: HashMap<u32, (Vec2, LineKind)>,
+    pub(crate) list: Vec<(u64, LineKind, u32, u32)>,
+}
+
+impl Segments {
+    /// The chained polylines of every kind; `depth` gives a point's depth.
+    pub(crate) fn lines(mut self, params: &LineParams, depth: &dyn Fn(Vec2) -> f32) -> Vec<Polyline> {
+        self.list.sort_unstable_by_key(|s| s.0);
+        let pos = |id: u32| self.at.get(&id).map_or(Vec2::ZERO, |c| c.0);
+        let mut out = Vec::new();
+        for kind in LineKind::ALL {
+            let edges: Vec<(u32, u32)> =
+                self.list.iter().filter(|s| s.1 == kind).map(|s| (s.2, s.3)).collect();
+            if !edges.is_empty() {
+                out.extend(chain_polylines(edges, &pos, depth, params, kind));
+            }
+        }
+        out
+    }
+
+    /// Adds `other`'s segments and positions.
+    pub(crate) fn extend(&mut self, other: Segments) {
+        self.at.extend(other.at);
+        self.list.extend(other.list);
+    }
+}
+
+/// The feature segments of the cells whose top-left pixel lies in `core`, found in `gb`,
+/// the `window` of a frame of `frame` pixels (the window holds `core` grown by the
+/// margin and three pixels: the fields' stencils and the cells' far sides).
+pub(crate) fn segments(
+    gb: &GBuffer,
+    desc: &Descriptor,
+    params: &FeatureParams,
+    (window, core, frame): (Rect, Rect, (u32, u32)),
+) -> Segments {
+    let mut out = Segments::default();
     let interior = interior_mask(gb, desc, params.margin);
+    let part = (window, core, frame.0);
     if params.ridges || params.valleys {
-        out.extend(lines_of(&curvature_field(gb, desc, params, &interior), gb, lines));
+        out.extend(cell_segments(&curvature_field(gb, desc, params, &interior), gb, part));
     }
     if params.suggestive {
-        out.extend(lines_of(&suggestive_field(gb, params, &interior), gb, lines));
+        out.extend(cell_segments(&suggestive_field(gb, params, &interior, frame.1), gb, part));
     }
     out
 }
@@ -157,9 +212,10 @@ fn curvature_field(gb: &GBuffer, desc: &Descriptor, p: &FeatureParams, interior:
     Field { px: (0..n).into_par_iter().map(texel).collect(), maxima: true }
 }
 
-fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool]) -> Field {
+/// Suggestive contours of `gb`, a G-buffer of (or in) a frame `height` pixels tall.
+fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool], height: u32) -> Field {
     use rayon::prelude::*;
-    let (w, h) = (gb.width as usize, gb.height as f32);
+    let (w, h) = (gb.width as usize, height as f32);
     let nz: Vec<f32> = gb.texels.iter().map(|t| t[2]).collect();
     let texel = |i: usize| {
         if !interior[i] {
@@ -197,31 +253,39 @@ fn crossing(f: &Field, a: usize, b: usize, step: Vec2) -> Option<(f32, LineKind)
     (ga * s > 0.0 && gb * s < 0.0).then(|| (ga / (ga - gb), kind))
 }
 
-/// The lines of one field: crossings on pixel sides, joined inside each 2x2 cell, chained.
-fn lines_of(f: &Field, gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
+/// The segments of one field: crossings on pixel sides, joined inside each 2x2 cell whose
+/// top-left pixel lies in `core`, in frame terms (see [`segments`]).
+fn cell_segments(f: &Field, gb: &GBuffer, (window, core, frame_w): (Rect, Rect, u32)) -> Segments {
     use rayon::prelude::*;
     let (w, h) = (gb.width as usize, gb.height as usize);
-    // Side ids: 2i for the side between pixel i and its right neighbour, 2i + 1 below.
-    let centre = |i: usize| Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+    let at_frame = |i: usize| ((i % w) as u32 + window.x, (i / w) as u32 + window.y);
+    let frame_index = |i: usize| {
+        let (x, y) = at_frame(i);
+        y as u64 * frame_w as u64 + x as u64
+    };
+    let side = |i: usize, down: bool| (2 * frame_index(i) + down as u64) as u32;
+    let centre = |i: usize| {
+        let (x, y) = at_frame(i);
+        Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
+    };
     // Only pixels of some kind can start a crossing: a sparse list, then a map by side.
-    let found: Vec<(u32, Vec2, LineKind)> = (0..w * h)
+    let found: Vec<(usize, bool, Vec2, LineKind)> = (0..w * h)
         .into_par_iter()
         .filter(|&i| f.px[i].2.is_some())
         .flat_map_iter(|i| {
             let (x, y) = (i % w, i / w);
-            let right = (x + 1 < w).then(|| (2 * i, i + 1, Vec2::X));
-            let down = (y + 1 < h).then(|| (2 * i + 1, i + w, Vec2::Y));
-            [right, down].into_iter().flatten().filter_map(move |(side, j, step)| {
-                crossing(f, i, j, step).map(|(t, k)| (side as u32, centre(i) + step * t, k))
+            let right = (x + 1 < w).then(|| (false, i + 1, Vec2::X));
+            let down = (y + 1 < h).then(|| (true, i + w, Vec2::Y));
+            [right, down].into_iter().flatten().filter_map(move |(down, j, step)| {
+                crossing(f, i, j, step).map(|(t, k)| (i, down, centre(i) + step * t, k))
             })
         })
         .collect();
-    let at: HashMap<u32, (Vec2, LineKind)> = found.iter().map(|&(s, p, k)| (s, (p, k))).collect();
+    let at: HashMap<u32, (Vec2, LineKind)> = found.iter().map(|&(i, d, p, k)| (side(i, d), (p, k))).collect();
     // The cells touching a crossing: a right side bounds the cells above and below it, a
     // lower side those left and right of it (cell (x, y) spans pixels x..x+1, y..y+1).
     let mut cells: Vec<usize> = Vec::new();
-    for &(side, _, _) in &found {
-        let (i, down) = (side as usize / 2, side % 2 == 1);
+    for &(i, down, _, _) in &found {
         cells.push(i);
         if down && i % w > 0 {
             cells.push(i - 1);
@@ -231,21 +295,24 @@ fn lines_of(f: &Field, gb: &GBuffer, params: &LineParams) -> Vec<Polyline> {
     }
     cells.sort_unstable();
     cells.dedup();
-    let mut segments: HashMap<LineKind, Vec<(u32, u32)>> = HashMap::new();
-    for i in cells {
+    let inside = window.local(&core);
+    let in_core = |i: usize| {
+        let (x, y) = ((i % w) as u32, (i / w) as u32);
+        x >= inside.x && y >= inside.y && x < inside.x + inside.w && y < inside.y + inside.h
+    };
+    let mut out = Segments::default();
+    for i in cells.into_iter().filter(|&i| in_core(i)) {
         if i % w + 1 >= w || i / w + 1 >= h {
             continue;
         }
         // The cell's four sides: top, bottom, left, right.
-        let sides = [2 * i, 2 * (i + w), 2 * i + 1, 2 * (i + 1) + 1].map(|s| s as u32);
-        for (a, b) in cell_pairs(&sides, &at) {
-            segments.entry(at[&a].1).or_default().push((a, b));
+        let sides = [side(i, false), side(i + w, false), side(i, true), side(i + 1, true)];
+        for (j, (a, b)) in cell_pairs(&sides, &at).into_iter().enumerate() {
+            out.list.push((4 * frame_index(i) + j as u64, at[&a].1, a, b));
+            for s in [a, b] {
+                out.at.insert(s, at[&s]);
+            }
         }
-    }
-    let pos = |id: u32| at.get(&id).map_or(Vec2::ZERO, |c| c.0);
-    let mut out = Vec::new();
-    for (kind, edges) in segments {
-        out.extend(chain_polylines(edges, &pos, &|p| depth_at(gb, p), params, kind));
     }
     out
 }

@@ -432,21 +432,26 @@ impl ViewSpec {
         } else {
             vec![]
         };
-        let features = FeatureParams {
-            // One and a half times the diffusion's blur radius, in the G-buffer's pixels.
-            margin: 1.5 * self.analysis.scale * gb.height as f32,
-            ..self.lines.features.for_kinds(kinds)
-        };
+        let features = self.feature_params(gb.height);
         if let (true, Some(desc)) = (features.any(), desc) {
             found.splice(0..0, lines::features::extract(gb, desc, &features, &params));
         }
         stroke::scaled(found, 1.0 / self.supersample as f32)
     }
 
-    /// The silhouettes and creases a tiled frame gathered, in output pixels.
+    /// The feature lines' settings for a frame `height` pixels tall.
+    fn feature_params(&self, height: u32) -> FeatureParams {
+        FeatureParams {
+            // One and a half times the diffusion's blur radius, in the G-buffer's pixels.
+            margin: 1.5 * self.analysis.scale * height as f32,
+            ..self.lines.features.for_kinds(self.lines.kinds)
+        }
+    }
+
+    /// The lines a tiled frame gathered, in output pixels.
     fn stitched_lines(&self, stitch: Stitch) -> Vec<Polyline> {
         let kinds = self.lines.kinds;
-        let found = stitch.outlines(&self.line_params()).into_iter().filter(|l| kinds.has(l.kind)).collect();
+        let found = stitch.lines(&self.line_params()).into_iter().filter(|l| kinds.has(l.kind)).collect();
         stroke::scaled(found, 1.0 / self.supersample as f32)
     }
 

@@ -6,10 +6,14 @@ use crate::analysis::Descriptor;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::lines::stitch::Stitch;
-use crate::lines::Polyline;
+use crate::lines::{LineKind, Polyline};
 use crate::tiles::{paste, Plan, Rect, Tile};
 use crate::GBuffer;
 use image::RgbaImage;
+
+/// Host bytes per output pixel of a tiled frame beside its tiles: the picture, and its PNG
+/// encoding at worst.
+const PICTURE_BYTES_PER_PIXEL: u64 = 8;
 
 impl ViewSpec {
     /// How far, in pixels of the frame at `scale`, a pixel of the descriptor reaches back
@@ -22,8 +26,16 @@ impl ViewSpec {
     /// around each pixel of the descriptor: the descriptor's reach plus the view's, or the
     /// lines' when they need more.
     pub(super) fn halo(&self, scale: u32, extras: Extras, view_reach: u32) -> u32 {
-        let lines = if extras.lines || self.lines.draw { self.line_params().reach() } else { 0 };
-        (self.analysis_reach(scale) + view_reach).max(lines)
+        if !(extras.lines || self.lines.draw) {
+            return self.analysis_reach(scale) + view_reach;
+        }
+        let (params, features) = (self.line_params(), self.feature_params(self.size.1 * scale));
+        if !features.any() {
+            return (self.analysis_reach(scale) + view_reach).max(params.reach());
+        }
+        // Feature lines read the descriptor two pixels beyond their cells.
+        let reach = features.reach().max(params.depth_reach() + 3);
+        (self.analysis_reach(scale) + view_reach.max(2)).max(reach)
     }
 
     /// How the frame at `scale` times the output size is cut: whole when it fits one pass
@@ -34,6 +46,17 @@ impl ViewSpec {
         let (w, h) = self.size;
         if self.tile.is_none() && engine.check_size(w * scale, h * scale).is_ok() {
             return Ok(Plan::whole(self.size, scale));
+        }
+        // The picture itself stays whole on the host (and its encoding beside it).
+        let picture = w as u64 * h as u64 * PICTURE_BYTES_PER_PIXEL;
+        let budget = crate::files::memory_budget()?;
+        if picture > budget {
+            return Err(Error::Invalid(format!(
+                "--size {w}x{h} needs about {} MiB for the picture, more than the {} MiB budget \
+                 (set LIGHTWARP_MEMORY_MIB to change it)",
+                picture >> 20,
+                budget >> 20
+            )));
         }
         // What rounding in `Plan::new` may add to the halos, on both sides.
         let margin = 2 * (halo + 2 * scale) + 2 * (output_halo + 1) * scale;
@@ -72,23 +95,21 @@ impl ViewSpec {
         let wants_lines = extras.lines || self.lines.draw;
         let frame = (plan.output.0 * plan.supersample, plan.output.1 * plan.supersample);
         let mut stitch = (wants_lines && !plan.is_whole()).then(|| Stitch::new(frame));
-        if stitch.is_some() && self.lines_need_descriptor() {
-            let (w, h) = self.size;
-            return Err(Error::Invalid(format!(
-                "--size {w}x{h} is rendered in {} tiles, and ridges, valleys and suggestive contours \
-                 across tiles are not built yet: draw silhouettes and creases, or render at most {}x{}",
-                plan.tiles.len(),
-                plan.tiles[0].core.w,
-                plan.tiles[0].core.h
-            )));
-        }
+        let (params, features) = (self.line_params(), self.feature_params(frame.1));
+        let outline = [LineKind::Silhouette, LineKind::Crease].iter().any(|k| self.lines.kinds.has(*k));
         let (mut total, mut lines) = (Timings::default(), vec![]);
         for tile in &plan.tiles {
             let mut t = Timings::default();
             let a = self.analyse(engine, subject, plan.supersample, tile.window, &mut t)?;
+            let core = tile.core.scaled(plan.supersample);
             match &mut stitch {
                 Some(s) => t.time("lines", || {
-                    s.add(&a.gb, a.window, tile.core.scaled(plan.supersample), &self.line_params())
+                    if outline {
+                        s.add(&a.gb, a.window, core, &params);
+                    }
+                    if features.any() {
+                        s.add_features((&a.gb, &a.desc), (a.window, core), (&params, &features));
+                    }
                 }),
                 None if wants_lines => lines = t.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
                 None => {}
