@@ -19,6 +19,10 @@ pub const MAX_SIDE: u32 = 16384;
 /// Bytes one pixel of a frame costs, all buffers and read-backs together (measured from the
 /// passes' buffers; see `check_size`).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 200;
+/// What one tile of a frame cut into tiles holds (host and device together) unless its halo
+/// asks for more: 512 MiB tiles (1638 pixels a side) keep an 8192 x 8192 curvature view
+/// under 1 GB.
+pub const TILE_MEMORY: u64 = 512 << 20;
 
 /// A GPU device with the gbuffer and analysis pipelines.
 pub struct Engine {
@@ -156,11 +160,11 @@ impl Engine {
         Ok(())
     }
 
-    /// The side of the largest square window one pass holds: the descriptor's buffer under
-    /// the adapter's binding limit and a frame's memory under the budget.
-    pub fn largest_window(&self) -> Result<u32> {
+    /// The side of the largest square window a pass holds in `memory` bytes (and the
+    /// memory budget), its descriptor's buffer under the adapter's binding limit.
+    pub fn largest_window(&self, memory: u64) -> Result<u32> {
         let binding = self.gpu.device.limits().max_storage_buffer_binding_size / 16;
-        let memory = crate::files::memory_budget()? / FRAME_BYTES_PER_PIXEL;
+        let memory = crate::files::memory_budget()?.min(memory) / FRAME_BYTES_PER_PIXEL;
         let side = (binding.min(memory) as f64).sqrt() as u32;
         Ok(side.min(self.gpu.max_image_side()).min(MAX_SIDE))
     }

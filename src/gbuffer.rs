@@ -184,6 +184,7 @@ crate::mirrors_wgsl!(
 /// A mesh uploaded for rasterization: one vertex per face corner (normals may be split).
 pub struct GpuMesh {
     vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
     count: u32,
 }
 
@@ -202,32 +203,69 @@ impl GpuMesh {
             Some(cc) if cc[c].is_finite() => cc[c],
             _ => fallback,
         };
-        let vertices: Vec<Vertex> = mesh
-            .faces
-            .iter()
-            .flatten()
-            .zip(&corner_n)
-            .enumerate()
-            .map(|(c, (&i, n))| Vertex {
+        let corners = mesh.faces.iter().flatten().zip(&corner_n).enumerate().map(|(c, (&i, n))| {
+            let v = Vertex {
                 position: mesh.positions[i as usize].to_array(),
                 normal: n.to_array(),
                 color: color_of(c).to_array(),
-            })
-            .collect();
-        let bytes = (vertices.len() * std::mem::size_of::<Vertex>()) as u64;
+            };
+            (i, v)
+        });
+        let (vertices, indices) = shared_corners(mesh.positions.len(), corners);
+        let bytes = (vertices.len() * std::mem::size_of::<Vertex>()).max(indices.len() * 4) as u64;
         if bytes > gpu.device.limits().max_buffer_size {
             return Err(Error::Invalid(format!(
                 "the mesh is too large for this GPU ({} triangles)",
                 mesh.faces.len()
             )));
         }
-        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.gbuffer.vertices"),
-            contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        Ok(GpuMesh { vertices: buffer, count: vertices.len() as u32 })
+        let buffer = |label, contents: &[u8], usage| {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        Ok(GpuMesh {
+            vertices: buffer(
+                "lightwarp.gbuffer.vertices",
+                bytemuck::cast_slice(&vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: buffer(
+                "lightwarp.gbuffer.indices",
+                bytemuck::cast_slice(&indices),
+                wgpu::BufferUsages::INDEX,
+            ),
+            count: indices.len() as u32,
+        })
     }
+}
+
+/// Corners `(position index, vertex)` as vertices and an index per corner: corners of one
+/// position with the same bits share a vertex. A smooth mesh then uploads one vertex per
+/// position (a sixth of its corners; 3.4M triangles: 61 MB instead of 365 MB), and the
+/// triangles, drawn in the same order from the same values, rasterize to the same bits.
+fn shared_corners(positions: usize, corners: impl Iterator<Item = (u32, Vertex)>) -> (Vec<Vertex>, Vec<u32>) {
+    let mut first = vec![u32::MAX; positions];
+    let mut others: std::collections::HashMap<(u32, [u8; 36]), u32> = Default::default();
+    let (mut vertices, mut indices) = (Vec::with_capacity(positions), Vec::new());
+    let add = |vertices: &mut Vec<Vertex>, v: Vertex| {
+        vertices.push(v);
+        vertices.len() as u32 - 1
+    };
+    for (i, v) in corners {
+        let id = match first[i as usize] {
+            u32::MAX => {
+                first[i as usize] = add(&mut vertices, v);
+                first[i as usize]
+            }
+            f if bytemuck::bytes_of(&vertices[f as usize]) == bytemuck::bytes_of(&v) => f,
+            _ => *others.entry((i, bytemuck::cast(v))).or_insert_with(|| add(&mut vertices, v)),
+        };
+        indices.push(id);
+    }
+    (vertices, indices)
 }
 
 /// The compiled gbuffer render pipeline; build once per device, reuse for every frame.
@@ -407,7 +445,8 @@ impl GBufferPass {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind, &[]);
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-        pass.draw(0..mesh.count, 0..1);
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.count, 0, 0..1);
     }
 }
 

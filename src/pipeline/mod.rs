@@ -395,13 +395,11 @@ impl ViewSpec {
             _ => (default_model()?, None),
         };
         // Subdivision, normals and framing all work on the moved mesh.
-        let (mesh, placement) = mesh.placed();
-        let mesh = match self.normals {
+        let (mesh, placement) = mesh.into_placed();
+        let mesh = match (self.normals, self.subdivide.levels(mesh.triangle_count())) {
             // Face normals ask for the facets: nothing to smooth.
-            NormalMode::Flat => mesh,
-            NormalMode::Auto { crease_angle } => {
-                subdivide::subdivide(&mesh, self.subdivide.levels(mesh.triangle_count()), crease_angle)
-            }
+            (NormalMode::Flat, _) | (_, 0) => mesh,
+            (NormalMode::Auto { crease_angle }, levels) => subdivide::subdivide(&mesh, levels, crease_angle),
         };
         Ok(PreparedMesh {
             points: mesh.referenced_positions(),
@@ -953,7 +951,7 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
         ));
     }
     let extras = Extras { lines: v.wants_lines(output), radiance: exr, ..Default::default() };
-    let frame = render_frame(engine, job, extras)?;
+    let mut frame = render_frame(engine, job, extras)?;
     let files = match &frame.radiance {
         Some(rgba) if exr => {
             let (w, h) = v.size;
@@ -965,7 +963,8 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
             vec![(output, export::encode_exr(output, w, h, channels)?)]
         }
         _ if job.compare => vec![(output, export::encode_png(output, &frame.finished(v))?)],
-        _ => v.picture_files(output, frame.picture.clone(), &frame.lines, &frame.decor)?,
+        // The picture moves on (at print sizes it is gigabytes).
+        _ => v.picture_files(output, std::mem::take(&mut frame.picture), &frame.lines, &frame.decor)?,
     };
     export::write_files(&files)?;
     Ok(frame.warnings)

@@ -3,7 +3,7 @@
 
 use super::{Analysed, Extras, Subject, Timings, ViewSpec};
 use crate::analysis::Descriptor;
-use crate::engine::Engine;
+use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
 use crate::lines::stitch::Stitch;
 use crate::lines::{LineKind, Polyline};
@@ -60,10 +60,10 @@ impl ViewSpec {
         }
         // What rounding in `Plan::new` may add to the halos, on both sides.
         let margin = 2 * (halo + 2 * scale) + 2 * (output_halo + 1) * scale;
-        let side = match self.tile {
-            Some(side) => side,
-            None => engine.largest_window()?.saturating_sub(margin) / scale,
-        };
+        // Tiles of TILE_MEMORY, or larger where the halo would take more than half of them.
+        let window =
+            engine.largest_window(TILE_MEMORY)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
+        let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
         let plan = Plan::new(self.size, scale, side, output_halo, halo);
         let (ww, wh) = plan.largest_window();
         engine.check_size(ww, wh).map_err(|e| {

@@ -278,9 +278,15 @@ impl Mesh {
 
     /// The mesh moved by [`Placement::of`] its used points, and the placement.
     pub fn placed(&self) -> (Mesh, Placement) {
+        self.clone().into_placed()
+    }
+
+    /// [`Mesh::placed`], moving this mesh instead of copying it (a large mesh is hundreds
+    /// of megabytes).
+    pub fn into_placed(mut self) -> (Mesh, Placement) {
         let placement = Placement::of(&self.referenced_positions());
-        let positions = self.positions.iter().map(|p| placement.point(*p)).collect();
-        (Mesh { positions, ..self.clone() }, placement)
+        self.positions.iter_mut().for_each(|p| *p = placement.point(*p));
+        (self, placement)
     }
 }
 

@@ -153,9 +153,8 @@ fn split_corners([a, b, c]: [Vec3; 3]) -> [[Vec3; 3]; 4] {
 
 /// `levels` rounds of [`loop_once`].
 pub fn subdivide(mesh: &Mesh, levels: u32, crease_angle: f32) -> Mesh {
-    let mut out = mesh.clone();
-    for _ in 0..levels {
-        out = loop_once(&out, crease_angle);
+    match levels {
+        0 => mesh.clone(),
+        _ => (1..levels).fold(loop_once(mesh, crease_angle), |m, _| loop_once(&m, crease_angle)),
     }
-    out
 }
