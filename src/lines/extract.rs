@@ -177,7 +177,7 @@ pub(crate) fn chain_polylines(
 }
 
 impl LineParams {
-    /// How far from a line's nodes [`depth_at`] reads pixels: smoothing makes a point an
+    /// How far from a line's nodes the depth lookup reads pixels: smoothing makes a point an
     /// average of the nodes within [`LineParams::smoothing`] steps along its chain (one
     /// pixel each), and the four pixels around it lie within 1.5 pixels of it.
     pub fn depth_reach(&self) -> u32 {

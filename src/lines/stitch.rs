@@ -84,7 +84,7 @@ impl Stitch {
     }
 
     /// The lines of the frame: feature lines, then silhouettes and creases (as
-    /// [`crate::lines::extract`] and [`crate::lines::features::extract`] find them).
+    /// [`crate::lines::extract()`] and [`crate::lines::features::extract`] find them).
     pub fn lines(mut self, params: &LineParams) -> Vec<Polyline> {
         self.cracks.sort_unstable_by_key(|c| c.order);
         let (w, h) = (self.frame.0 as i64, self.frame.1 as i64);
