@@ -131,16 +131,7 @@ impl Engine {
         // Everything a frame holds at once, GPU and CPU side: G-buffer 16 + albedo 8 + depth
         // 4, descriptor 16 + 2 x 16 state + 16 curvature, radiance 16, and their read-backs.
         let total = width as u64 * height as u64 * FRAME_BYTES_PER_PIXEL;
-        let budget = crate::files::memory_budget()?;
-        if total > budget {
-            return Err(Error::Invalid(format!(
-                "--size {width}x{height} needs about {} MiB for one frame, more than the {} MiB budget \
-                 (set LIGHTWARP_MEMORY_MIB to change it)",
-                total >> 20,
-                budget >> 20
-            )));
-        }
-        Ok(())
+        crate::files::check_budget((width, height), total, "one frame")
     }
 
     /// Checks an image's sides: at least one pixel, at most the adapter's largest image side

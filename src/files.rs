@@ -20,6 +20,20 @@ pub fn memory_budget() -> Result<u64> {
     }
 }
 
+/// Checks that `bytes` for `what` of a `w` x `h` picture fit the memory budget.
+pub fn check_budget((w, h): (u32, u32), bytes: u64, what: &str) -> Result<()> {
+    let budget = memory_budget()?;
+    if bytes > budget {
+        return Err(Error::Invalid(format!(
+            "--size {w}x{h} needs about {} MiB for {what}, more than the {} MiB budget \
+             (set LIGHTWARP_MEMORY_MIB to change it)",
+            bytes >> 20,
+            budget >> 20
+        )));
+    }
+    Ok(())
+}
+
 /// Checks that `path` is a regular file (following links) and returns its length.
 pub fn check_regular(path: &Path) -> Result<u64> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;

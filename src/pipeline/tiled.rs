@@ -48,16 +48,7 @@ impl ViewSpec {
             return Ok(Plan::whole(self.size, scale));
         }
         // The picture itself stays whole on the host (and its encoding beside it).
-        let picture = w as u64 * h as u64 * PICTURE_BYTES_PER_PIXEL;
-        let budget = crate::files::memory_budget()?;
-        if picture > budget {
-            return Err(Error::Invalid(format!(
-                "--size {w}x{h} needs about {} MiB for the picture, more than the {} MiB budget \
-                 (set LIGHTWARP_MEMORY_MIB to change it)",
-                picture >> 20,
-                budget >> 20
-            )));
-        }
+        crate::files::check_budget(self.size, w as u64 * h as u64 * PICTURE_BYTES_PER_PIXEL, "the picture")?;
         // What rounding in `Plan::new` may add to the halos, on both sides.
         let margin = 2 * (halo + 2 * scale) + 2 * (output_halo + 1) * scale;
         // Tiles of TILE_MEMORY, or larger where the halo would take more than half of them.
