@@ -24,6 +24,13 @@ use image::RgbaImage;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// Host bytes per output pixel of a curvature view's raw channels, held whole until the EXR
+/// is written: the G-buffer (32) and descriptor (40) at the output size, their twelve float
+/// channels (48) and the encoded file (48 at most).
+const RAW_BYTES_PER_PIXEL: u64 = 168;
+/// The same for a render's linear radiance: the RGBA floats, their channels and the file.
+const RADIANCE_BYTES_PER_PIXEL: u64 = 48;
+
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
 pub const DEFAULT_MODEL: &str = include_str!("../../assets/bunny.obj");
 
@@ -728,6 +735,10 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let k = v.supersample;
     let mut timings = Timings::default();
     let style = CurvatureStyle { background: v.background, ..job.style };
+    if extras.descriptor {
+        let bytes = v.size.0 as u64 * v.size.1 as u64 * RAW_BYTES_PER_PIXEL;
+        crate::files::check_budget(v.size, bytes, "the raw channels")?;
+    }
     // The view's ink is dilated by half a pixel's samples.
     let plan = v.plan(engine, k, v.halo(k, extras, k / 2), 0)?;
     if style.hatch != Hatch::None && !plan.is_whole() {
@@ -849,6 +860,13 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let (w, h) = v.size;
     let mut picture = RgbaImage::new(w, h);
     let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
+    if extras.radiance {
+        crate::files::check_budget(
+            v.size,
+            w as u64 * h as u64 * RADIANCE_BYTES_PER_PIXEL,
+            "the linear radiance",
+        )?;
+    }
     let mut radiance = extras.radiance.then(|| vec![[0.0f32; 4]; (w * h) as usize]);
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
         let shade = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
