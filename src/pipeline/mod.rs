@@ -743,7 +743,8 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let plan = v.plan(engine, k, v.halo(k, extras, k / 2), 0)?;
     if style.hatch != Hatch::None && !plan.is_whole() {
         return Err(Error::Invalid(format!(
-            "--size {}x{} is rendered in {} tiles, and hatching across tiles is not built yet",
+            "--size {}x{} is rendered in {} tiles, and hatching across tiles is not built yet: \
+             use --hatch none, or a size that fits one pass (without --tile)",
             v.size.0,
             v.size.1,
             plan.tiles.len()
