@@ -75,7 +75,7 @@ fn preset(name: &str, verb: Verb) -> Settings {
 fn every_preset_in_64_pixel_tiles_is_the_frame_in_one_piece() {
     let fandisk = Input::Mesh(common::data("fandisk.obj"));
     for e in common::engines() {
-        for (name, _) in lightwarp::style::BUILTIN.iter().filter(|(n, _)| *n != "hatch") {
+        for (name, _) in lightwarp::style::BUILTIN {
             for input in [&Input::BuiltIn, &fandisk] {
                 let [whole, tiled] = whole_and_tiled(e, Verb::Render, &preset(name, Verb::Render), input, 64);
                 let covered = whole.0.pixels().filter(|p| p[3] > 0).count();
@@ -93,6 +93,7 @@ fn every_preset_in_64_pixel_tiles_is_the_frame_in_one_piece() {
         gpu.set("analysis.device", &toml::Value::String("gpu".into())).unwrap();
         let cases = [
             (Verb::Curvature, preset("curvature", Verb::Curvature)),
+            (Verb::Curvature, preset("hatch", Verb::Curvature)),
             (Verb::Lines, preset("technical", Verb::Lines)),
             (Verb::Render, gpu),
         ];
@@ -176,11 +177,6 @@ fn tiles_that_cannot_be_made_are_refused_in_the_users_terms() {
         let view = s.view(&Input::BuiltIn, None, None).unwrap();
         pipeline::frame(e, Verb::Render, s, &view, Extras::default()).unwrap_err().to_string()
     };
-    let mut hatch = preset("hatch", Verb::Curvature);
-    hatch.image.tile = Some(64);
-    let view = hatch.view(&Input::BuiltIn, None, None).unwrap();
-    let err = pipeline::frame(e, Verb::Curvature, &hatch, &view, Extras::default()).unwrap_err().to_string();
-    assert!(err.contains("hatching across tiles"), "{err}");
     // A frame too wide for the adapter's largest image, in the size the user asked for.
     let mut wide = preset("glossy", Verb::Render);
     wide.image.size = Size(10000, 100);

@@ -17,7 +17,8 @@ use crate::shading::{Environment, Material};
 use crate::stylize::contrast;
 use crate::stylize::quantize::QuantizeParams;
 use crate::tiles::Rect;
-use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Decor, Hatch, Tonemap};
+use crate::view::hatch::HatchParts;
+use crate::view::{self, curvature, shaded, Background, CurvatureStyle, Decor, Tonemap};
 use crate::{export, GBuffer};
 use glam::Vec3;
 use image::RgbaImage;
@@ -741,25 +742,33 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     }
     // The view's ink is dilated by half a pixel's samples.
     let plan = v.plan(engine, k, v.halo(k, extras, k / 2), 0)?;
-    if style.hatch != Hatch::None && !plan.is_whole() {
-        return Err(Error::Invalid(format!(
-            "--size {}x{} is rendered in {} tiles, and hatching across tiles is not built yet: \
-             use --hatch none, or a size that fits one pass (without --tile)",
-            v.size.0,
-            v.size.1,
-            plan.tiles.len()
-        )));
-    }
+    // Hatching follows the whole frame's field: tiles gather it (where the frame is cut).
+    let frame_size = (v.size.0 * k, v.size.1 * k);
+    let mut hatch = match (curvature::hatching(&style), plan.is_whole()) {
+        (Some(params), false) => {
+            let bytes = frame_size.0 as u64 * frame_size.1 as u64 * view::hatch::BYTES_PER_PIXEL;
+            crate::files::check_budget(v.size, bytes, "the hatching's field")?;
+            Some((params, HatchParts::new(frame_size)))
+        }
+        _ => None,
+    };
     let mut picture = RgbaImage::new(v.size.0, v.size.1);
     let mut decor = Decor { hatching: vec![], legend: curvature::legend(&style, v.size) };
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
         let window = t.time("view", || view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k));
         tiled::paste_picture(&mut picture, &tile.core, &tiled::core_of(&window, &a.window, k, &tile.core));
-        if plan.is_whole() {
-            decor = t.time("view", || curvature::decor(&a.desc, &a.gb, &style, k));
+        match &mut hatch {
+            Some((_, parts)) => {
+                t.time("view", || parts.add((&a.desc, &a.gb), (a.window, tile.core.scaled(k)), style.range))
+            }
+            None if plan.is_whole() => decor = t.time("view", || curvature::decor(&a.desc, &a.gb, &style, k)),
+            None => {}
         }
         Ok(())
     })?;
+    if let Some((params, parts)) = hatch {
+        decor.hatching = timings.time("view", || parts.trace(&params, k));
+    }
     let mut frame = Frame::new(crate::Verb::Curvature, picture, lines);
     frame.decor = decor;
     if extras.descriptor {

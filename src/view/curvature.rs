@@ -104,15 +104,21 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
 /// The hatching and legend the style asks for, at the output size (`desc` is `supersample`
 /// times larger).
 pub fn decor(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> Decor {
-    let hatching = match style.hatch {
-        Hatch::None => vec![],
-        which => {
-            let params = HatchParams { which, spacing: style.hatch_spacing, range: style.range };
-            hatch::trace(desc, gb, &params, supersample)
-        }
+    let hatching = match hatching(style) {
+        None => vec![],
+        Some(params) => hatch::trace(desc, gb, &params, supersample),
     };
     let size = (desc.width / supersample, desc.height / supersample);
     Decor { hatching, legend: legend(style, size) }
+}
+
+/// The hatching the style asks for, if any.
+pub fn hatching(style: &CurvatureStyle) -> Option<HatchParams> {
+    (style.hatch != Hatch::None).then_some(HatchParams {
+        which: style.hatch,
+        spacing: style.hatch_spacing,
+        range: style.range,
+    })
 }
 
 /// The legend the style asks for on a picture of `size`.

@@ -10,6 +10,7 @@
 
 use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
+use crate::tiles::Rect;
 use crate::view::quantity::curvedness;
 use glam::Vec2;
 
@@ -52,15 +53,56 @@ const LIGHT: glam::Vec3 = glam::Vec3::new(-0.45, 0.55, 0.70);
 
 /// Traces the strokes on a descriptor `k` times the output size.
 pub fn trace(desc: &Descriptor, gb: &GBuffer, params: &HatchParams, k: u32) -> Vec<HatchStroke> {
-    let field = Field::new(desc, gb, params.range, (0.5 * params.spacing * k as f32) as usize);
-    let mut out = Vec::new();
-    for (on, across) in [(Hatch::U, false), (Hatch::V, true)] {
-        if params.which == on || params.which == Hatch::Both {
-            let lines = Tracer::new(&field, across, params.spacing * k as f32).run();
-            out.extend(lines.into_iter().map(|l| field.stroke(l, k)));
-        }
+    let mut parts = HatchParts::new((gb.width, gb.height));
+    let whole = Rect::whole(gb.width, gb.height);
+    parts.add((desc, gb), (whole, whole), params.range);
+    parts.trace(params, k)
+}
+
+/// Host bytes per frame pixel of hatching gathered from tiles: its values, their planes and
+/// the smoothing's two passes.
+pub const BYTES_PER_PIXEL: u64 = 56;
+
+/// The per-pixel values hatching follows, gathered tile by tile: each is a pixel's own,
+/// while the smoothing and the streamlines need the whole frame.
+pub struct HatchParts {
+    size: (u32, u32),
+    values: Vec<(Vec2, bool, f32, f32)>,
+}
+
+impl HatchParts {
+    /// None gathered yet, for a frame of `size` pixels.
+    pub fn new(size: (u32, u32)) -> HatchParts {
+        HatchParts { size, values: vec![] }
     }
-    out
+
+    /// Adds the pixels of `core` (frame pixels) from `desc` and `gb`, the `window` of the
+    /// frame; `range` as in [`HatchParams`].
+    pub fn add(&mut self, (desc, gb): (&Descriptor, &GBuffer), (window, core): (Rect, Rect), range: f32) {
+        let values = Field::values(desc, gb, range);
+        if core == Rect::whole(self.size.0, self.size.1) {
+            self.values = values; // the whole frame at once: nothing to stitch
+            return;
+        }
+        if self.values.is_empty() {
+            self.values = vec![(Vec2::ZERO, false, 0.0, 0.0); self.size.0 as usize * self.size.1 as usize];
+        }
+        crate::tiles::paste(&mut self.values, self.size.0, &core, &window.crop(&values, &core));
+    }
+
+    /// Traces the strokes of the frame, `k` times the output size.
+    pub fn trace(self, params: &HatchParams, k: u32) -> Vec<HatchStroke> {
+        let radius = (0.5 * params.spacing * k as f32) as usize;
+        let field = Field::from_values(self.values, self.size, radius);
+        let mut out = Vec::new();
+        for (on, across) in [(Hatch::U, false), (Hatch::V, true)] {
+            if params.which == on || params.which == Hatch::Both {
+                let lines = Tracer::new(&field, across, params.spacing * k as f32).run();
+                out.extend(lines.into_iter().map(|l| field.stroke(l, k)));
+            }
+        }
+        out
+    }
 }
 
 /// Per pixel: the doubled-angle direction of largest |κ| (zero where undefined), whether a
@@ -75,7 +117,8 @@ struct Field {
 }
 
 impl Field {
-    fn new(desc: &Descriptor, gb: &GBuffer, range: f32, radius: usize) -> Field {
+    /// Each pixel's (doubled direction, open, tone, strength).
+    fn values(desc: &Descriptor, gb: &GBuffer, range: f32) -> Vec<(Vec2, bool, f32, f32)> {
         use rayon::prelude::*;
         let light = LIGHT.normalize();
         let texel = |i: usize| {
@@ -96,12 +139,17 @@ impl Field {
             let tone = 1.0 - glam::Vec3::new(t[0], t[1], t[2]).dot(light).max(0.0);
             (doubled, open, tone, crate::view::quantity::tanh(c / range))
         };
-        let all: Vec<(Vec2, bool, f32, f32)> = (0..gb.texels.len()).into_par_iter().map(texel).collect();
+        (0..gb.texels.len()).into_par_iter().map(texel).collect()
+    }
+
+    /// The field of a frame of `size` from its pixels' values, directions smoothed over
+    /// `radius` pixels.
+    fn from_values(all: Vec<(Vec2, bool, f32, f32)>, (w, h): (u32, u32), radius: usize) -> Field {
         let doubled: Vec<Vec2> = all.iter().map(|a| a.0).collect();
         let open = all.iter().map(|a| a.1).collect();
         let tone = all.iter().map(|a| a.2).collect();
         let strength = all.iter().map(|a| a.3).collect();
-        let (w, h) = (gb.width as usize, gb.height as usize);
+        let (w, h) = (w as usize, h as usize);
         // Smoothed over about one stroke spacing, as strokes sample it.
         let doubled = blur(&blur(&doubled, w, h, radius, false), w, h, radius, true);
         Field { width: w, height: h, doubled, open, tone, strength }
