@@ -183,3 +183,28 @@ fn tiles_that_cannot_be_made_are_refused_in_the_users_terms() {
     let err = frame_err(&wide);
     assert!(err.contains("--size 10000x100 at --supersample 2"), "{err}");
 }
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn the_raw_channels_of_a_tiled_view_are_the_frames() {
+    // Supersampled twice: the raw channels come from a second, unsupersampled set of tiles.
+    let s = preset("curvature", Verb::Curvature);
+    let input = Input::Mesh(common::data("fandisk.obj"));
+    for e in common::engines() {
+        let [whole, tiled] = [None, Some(64)].map(|tile| {
+            let mut s = s.clone();
+            s.image.tile = tile;
+            let view = s.view(&input, None, None).unwrap();
+            let extras = Extras { descriptor: true, ..Default::default() };
+            pipeline::frame(e, Verb::Curvature, &s, &view, extras).unwrap().descriptor.expect("asked for")
+        });
+        let ((gw, dw), (gt, dt)) = (&whole, &tiled);
+        assert!(gw.texels.iter().filter(|t| t[3] > 0.0).count() > 300 * 200 / 10, "fandisk is there");
+        assert!(gw.texels == gt.texels && gw.albedo == gt.albedo, "{}: the G-buffer", common::name(e));
+        assert!(
+            dw.edges == dt.edges && dw.g == dt.g && dw.curv == dt.curv,
+            "{}: the descriptor",
+            common::name(e)
+        );
+    }
+}
