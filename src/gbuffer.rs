@@ -380,13 +380,20 @@ impl GBufferPass {
         for block in blocks(frame, &window) {
             let Some(overlap) = block.intersection(&window) else { continue };
             if block == window {
-                self.draw(gpu, &mut enc, (mesh, &bind), &out, (frame, block, block));
+                self.draw(&mut enc, (mesh, &bind), (&out, &depth_target(gpu, &out)), (frame, block, block));
                 continue;
             }
-            let target = scratch.get_or_insert_with(|| {
-                GpuGBuffer::create(gpu, RASTER_BLOCK.min(frame.0), RASTER_BLOCK.min(frame.1), out.footprint)
+            let (target, depth) = scratch.get_or_insert_with(|| {
+                let t = GpuGBuffer::create(
+                    gpu,
+                    RASTER_BLOCK.min(frame.0),
+                    RASTER_BLOCK.min(frame.1),
+                    out.footprint,
+                );
+                let depth = depth_target(gpu, &t);
+                (t, depth)
             });
-            self.draw(gpu, &mut enc, (mesh, &bind), target, (frame, block, overlap));
+            self.draw(&mut enc, (mesh, &bind), (target, depth), (frame, block, overlap));
             let from = block.local(&overlap);
             let to = window.local(&overlap);
             for (src, dst) in [(&target.texture, &out.texture), (&target.albedo, &out.albedo)] {
@@ -405,30 +412,18 @@ impl GBufferPass {
     /// block's), only inside `scissor` (frame pixels).
     fn draw(
         &self,
-        gpu: &Gpu,
         enc: &mut wgpu::CommandEncoder,
         (mesh, bind): (&GpuMesh, &wgpu::BindGroup),
-        target: &GpuGBuffer,
+        (target, depth_view): (&GpuGBuffer, &wgpu::TextureView),
         (frame, block, scissor): ((u32, u32), Rect, Rect),
     ) {
-        let depth = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("lightwarp.gbuffer.depth"),
-            size: target.texture.size(),
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
         let color_view = target.texture.create_view(&Default::default());
         let albedo_view = target.albedo.create_view(&Default::default());
-        let depth_view = depth.create_view(&Default::default());
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lightwarp.gbuffer"),
             color_attachments: &[Some(clear_target(&color_view)), Some(clear_target(&albedo_view))],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &depth_view,
+                view: depth_view,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Discard,
@@ -453,6 +448,21 @@ impl GBufferPass {
 /// Side of the blocks a frame is rasterized in ([`GBufferPass::render_window`]): frames up
 /// to this size are one block.
 pub const RASTER_BLOCK: u32 = 2048;
+
+/// A depth buffer the size of `target`, for its draws.
+fn depth_target(gpu: &Gpu, target: &GpuGBuffer) -> wgpu::TextureView {
+    let depth = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("lightwarp.gbuffer.depth"),
+        size: target.texture.size(),
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Depth32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    depth.create_view(&Default::default())
+}
 
 /// The blocks of a `frame` that `window` overlaps.
 fn blocks(frame: (u32, u32), window: &Rect) -> Vec<Rect> {

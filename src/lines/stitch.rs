@@ -47,8 +47,7 @@ impl Stitch {
     ) {
         let found = segments(gb, desc, features, (window, core, self.frame));
         let w = self.frame.0;
-        let nodes = found.at.keys().map(|&side| (side / 2 % w, side / 2 / w));
-        self.keep_depths(gb, window, nodes.collect::<Vec<_>>().into_iter(), params);
+        self.keep_depths(gb, window, found.at.keys().map(|&side| (side / 2 % w, side / 2 / w)), params);
         self.features.extend(found);
     }
 

@@ -280,6 +280,15 @@ enum Subject {
 }
 
 /// One analysed view: the G-buffer on both sides and the descriptor on both sides.
+/// A frame's subject, camera and placement, shared by its tiles.
+struct Part<'a> {
+    subject: &'a Subject,
+    camera: Camera,
+    placement: Placement,
+    /// The frame is `scale` times the output size.
+    scale: u32,
+}
+
 struct Analysed {
     gpu_gb: GpuGBuffer,
     gb: GBuffer,
@@ -433,7 +442,7 @@ impl ViewSpec {
     /// for ridges, valleys and suggestive contours), in output pixels.
     fn find_lines(&self, gb: &GBuffer, desc: Option<&Descriptor>) -> Vec<Polyline> {
         let (params, kinds) = (self.line_params(), self.lines.kinds);
-        let mut found: Vec<Polyline> = if kinds.has(LineKind::Silhouette) || kinds.has(LineKind::Crease) {
+        let mut found: Vec<Polyline> = if self.wants_outlines() {
             lines::extract(gb, &params).into_iter().filter(|l| kinds.has(l.kind)).collect()
         } else {
             vec![]
@@ -443,6 +452,16 @@ impl ViewSpec {
             found.splice(0..0, lines::features::extract(gb, desc, &features, &params));
         }
         stroke::scaled(found, 1.0 / self.supersample as f32)
+    }
+
+    /// Whether silhouettes or creases are among the kinds drawn.
+    fn wants_outlines(&self) -> bool {
+        self.lines.kinds.has(LineKind::Silhouette) || self.lines.kinds.has(LineKind::Crease)
+    }
+
+    /// Whether the frame finds lines: the view draws them, or `extras` asks.
+    fn finds_lines(&self, extras: Extras) -> bool {
+        extras.lines || self.lines.draw
     }
 
     /// The feature lines' settings for a frame `height` pixels tall.
@@ -526,47 +545,48 @@ impl ViewSpec {
         self.lines.draw || self.lines.svg.is_some() || extension(output) == "svg"
     }
 
-    /// The `window` of the G-buffer at `scale` times the output size, its camera (of the
-    /// whole frame) and how the model was moved for it (lengths in the G-buffer are in
-    /// moved units).
+    /// What every tile of a frame at `scale` times the output size shares: the subject, the
+    /// whole frame's camera (framed once) and how the model was moved for it.
+    fn part<'a>(&self, subject: &'a Subject, scale: u32) -> Result<Part<'a>> {
+        let (w, h) = (self.size.0 * scale, self.size.1 * scale);
+        let (camera, placement) = match subject {
+            Subject::Mesh(prepared) => {
+                (self.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?, prepared.placement)
+            }
+            Subject::Image(image) => (image.camera(scale)?, Placement::IDENTITY),
+        };
+        Ok(Part { subject, camera, placement, scale })
+    }
+
+    /// The `window` of the G-buffer of `part`'s frame (lengths in moved units).
     fn gbuffer(
         &self,
         engine: &Engine,
-        subject: &Subject,
-        scale: u32,
+        part: &Part,
         window: Rect,
         timings: &mut Timings,
-    ) -> Result<(Camera, GpuGBuffer, GBuffer, Placement)> {
-        let (w, h) = (self.size.0 * scale, self.size.1 * scale);
+    ) -> Result<(GpuGBuffer, GBuffer)> {
         let t = std::time::Instant::now();
-        let out = match subject {
+        let out = match part.subject {
             Subject::Mesh(prepared) => {
-                let camera = self.camera.placed(&prepared.placement).frame(&prepared.points, w, h)?;
-                let gpu_gb = engine.gbuffer_window(&prepared.mesh, &camera, window)?;
+                let gpu_gb = engine.gbuffer_window(&prepared.mesh, &part.camera, window)?;
                 let gb = gpu_gb.download(&engine.gpu)?;
-                (camera, gpu_gb, gb, prepared.placement)
+                (gpu_gb, gb)
             }
             Subject::Image(image) => {
                 engine.check_size(window.w, window.h)?;
-                let gb = image.gbuffer_window(scale, window);
-                (image.camera(scale)?, GpuGBuffer::upload(&engine.gpu, &gb), gb, Placement::IDENTITY)
+                let gb = image.gbuffer_window(part.scale, window);
+                (GpuGBuffer::upload(&engine.gpu, &gb), gb)
             }
         };
         timings.add("gbuffer", t);
         Ok(out)
     }
 
-    /// G-buffer and descriptor of `window` of the frame at `scale` times the output size.
-    fn analyse(
-        &self,
-        engine: &Engine,
-        subject: &Subject,
-        scale: u32,
-        window: Rect,
-        timings: &mut Timings,
-    ) -> Result<Analysed> {
-        let (camera, gpu_gb, gb, placement) = self.gbuffer(engine, subject, scale, window, timings)?;
-        let frame = (self.size.0 * scale, self.size.1 * scale);
+    /// G-buffer and descriptor of `window` of `part`'s frame.
+    fn analyse(&self, engine: &Engine, part: &Part, window: Rect, timings: &mut Timings) -> Result<Analysed> {
+        let (gpu_gb, gb) = self.gbuffer(engine, part, window, timings)?;
+        let frame = (part.camera.width, part.camera.height);
         let params = AnalysisParams {
             window: (window != Rect::whole(frame.0, frame.1)).then_some(FrameWindow { frame, rect: window }),
             ..self.analysis.clone()
@@ -584,7 +604,7 @@ impl ViewSpec {
             }
         };
         timings.add("analysis", t);
-        Ok(Analysed { gpu_gb, gb, desc, curv, camera, placement, window })
+        Ok(Analysed { gpu_gb, gb, desc, curv, camera: part.camera, placement: part.placement, window })
     }
 }
 
@@ -1039,12 +1059,12 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
         // Silhouettes and creases need the G-buffer alone.
         let plan = v.plan(engine, k, v.line_params().reach(), 0)?;
         if plan.is_whole() {
-            let gb = v.gbuffer(engine, &subject, k, plan.tiles[0].window, &mut timings)?.2;
+            let gb = v.gbuffer(engine, &v.part(&subject, k)?, plan.tiles[0].window, &mut timings)?.1;
             timings.time("lines", || v.find_lines(&gb, None))
         } else {
-            let mut stitch = Stitch::new((w * k, h * k));
+            let (part, mut stitch) = (v.part(&subject, k)?, Stitch::new((w * k, h * k)));
             for tile in &plan.tiles {
-                let gb = v.gbuffer(engine, &subject, k, tile.window, &mut timings)?.2;
+                let gb = v.gbuffer(engine, &part, tile.window, &mut timings)?.1;
                 timings.time("lines", || stitch.add(&gb, tile.window, tile.core.scaled(k), &v.line_params()));
             }
             timings.time("lines", || v.stitched_lines(stitch))

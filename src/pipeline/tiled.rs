@@ -6,7 +6,7 @@ use crate::analysis::Descriptor;
 use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
 use crate::lines::stitch::Stitch;
-use crate::lines::{LineKind, Polyline};
+use crate::lines::Polyline;
 use crate::tiles::{paste, Plan, Rect, Tile};
 use crate::GBuffer;
 use image::RgbaImage;
@@ -26,7 +26,7 @@ impl ViewSpec {
     /// around each pixel of the descriptor: the descriptor's reach plus the view's, or the
     /// lines' when they need more.
     pub(super) fn halo(&self, scale: u32, extras: Extras, view_reach: u32) -> u32 {
-        if !(extras.lines || self.lines.draw) {
+        if !self.finds_lines(extras) {
             return self.analysis_reach(scale) + view_reach;
         }
         let (params, features) = (self.line_params(), self.feature_params(self.size.1 * scale));
@@ -83,15 +83,16 @@ impl ViewSpec {
         timings: &mut Timings,
         mut each: impl FnMut(&Tile, &Analysed, &mut Timings) -> Result<()>,
     ) -> Result<Vec<Polyline>> {
-        let wants_lines = extras.lines || self.lines.draw;
+        let wants_lines = self.finds_lines(extras);
         let frame = (plan.output.0 * plan.supersample, plan.output.1 * plan.supersample);
         let mut stitch = (wants_lines && !plan.is_whole()).then(|| Stitch::new(frame));
         let (params, features) = (self.line_params(), self.feature_params(frame.1));
-        let outline = [LineKind::Silhouette, LineKind::Crease].iter().any(|k| self.lines.kinds.has(*k));
+        let outline = self.wants_outlines();
         let (mut total, mut lines) = (Timings::default(), vec![]);
+        let part = self.part(subject, plan.supersample)?;
         for tile in &plan.tiles {
             let mut t = Timings::default();
-            let a = self.analyse(engine, subject, plan.supersample, tile.window, &mut t)?;
+            let a = self.analyse(engine, &part, tile.window, &mut t)?;
             let core = tile.core.scaled(plan.supersample);
             match &mut stitch {
                 Some(s) => t.time("lines", || {
