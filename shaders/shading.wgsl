@@ -1,6 +1,7 @@
 // shading (Section 6.1): Eq. 2, the warped reflected radiance per pixel, summed over the
 // pre-sampled environment lights with the Ashikhmin-Shirley BRDF; mirror and glass by
 // Eq. 1 (the environment at the warped reflected / refracted direction).
+// Ambient occlusion (the occlusion pass), where on, multiplies the diffuse reflectance.
 // Output: linear RGB radiance and λu·λv (for Eq. 3, the contrast pass) in w.
 // warping.wgsl is prepended.
 
@@ -17,7 +18,7 @@ struct Shade {
     ortho: u32,
     tan_half: f32,          // tan(fov_y / 2), perspective
     aspect: f32,
-    _pad0: f32,
+    occluded: u32,          // 1: the ao buffer holds each pixel's occlusion
     _pad1: f32,
     _pad2: f32,
     frame: vec2<u32>,       // the whole frame's size (eye directions depend on it)
@@ -33,6 +34,7 @@ struct Shade {
 @group(0) @binding(5) var env: texture_2d<f32>;
 @group(0) @binding(6) var env_sampler: sampler;
 @group(0) @binding(7) var<storage, read_write> radiance: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> ao: array<f32>;
 
 const PI: f32 = 3.14159265;
 
@@ -113,7 +115,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let lam = vec2<f32>(lambda(S.alpha, k.x), lambda(S.alpha, k.y));
     var out = vec3<f32>(0.0);
     if (S.kind == 0u) {
-        let rd = base * S.diffuse;
+        let rd = base * S.diffuse * select(1.0, ao[i], S.occluded != 0u);
         let rs = select(vec3<f32>(S.specular), base, S.metallic != 0u);
         let t = tangent(n, u);
         for (var j = 0u; j < S.light_count; j++) {

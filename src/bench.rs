@@ -284,7 +284,7 @@ fn time_shading(
     let params = ShadeParams::new(0.2, Material::named("plastic")?, camera, glam::Mat3::IDENTITY);
     let timing = Timing::new(&engine.gpu, 2, false);
     let t = Instant::now();
-    let radiance = engine.shading.run(&engine.gpu, gb, curv, env, &params, Some(&timing))?;
+    let radiance = engine.shading.run(&engine.gpu, gb, (curv, None), env, &params, Some(&timing))?;
     engine.gpu.wait();
     let t_shading = t.elapsed();
     let t = Instant::now();

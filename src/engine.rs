@@ -5,13 +5,15 @@ use crate::analysis::{AnalysisParams, AnalysisPasses, Descriptor};
 use crate::error::{Error, Result};
 use crate::gbuffer::{GBufferPass, GpuGBuffer, GpuMesh};
 use crate::gpu::{BackendChoice, Gpu};
+use crate::occlusion::bvh::Bvh;
+use crate::occlusion::gpu::{GpuBvh, OcclusionPass};
 use crate::scene::{Camera, Mesh, NormalMode};
 use crate::shading::ShadingPass;
 use crate::stylize::contrast::ContrastPass;
 use crate::stylize::quantize::QuantizePass;
 use crate::tiles::Rect;
 use crate::view::shaded::gpu::ShadedPass;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Largest image side accepted whatever the adapter says (memory: 16384² × 56 bytes ≈ 15 GB).
 pub const MAX_SIDE: u32 = 16384;
@@ -38,6 +40,8 @@ pub struct Engine {
     pub quantize: QuantizePass,
     /// Radiance to the picture on the device (frames that stay on the GPU).
     pub shaded: ShadedPass,
+    /// Ambient occlusion by rays against the mesh.
+    pub occlusion: OcclusionPass,
     /// The last mesh prepared, so a turntable or a batch of styles loads, subdivides and
     /// uploads a model once.
     mesh_cache: LastMade<PreparedMesh>,
@@ -85,6 +89,45 @@ pub struct PreparedMesh {
     /// The mesh it came from when that was in memory: held, so that its address (the cache
     /// key) cannot name another mesh while this one is cached.
     pub source: Option<Arc<crate::scene::Mesh>>,
+    /// The uploaded triangles (moved, subdivided), for the rays of ambient occlusion.
+    pub surface: (Vec<glam::Vec3>, Vec<[u32; 3]>),
+    bvh: OnceLock<Bvh>,
+    gpu_bvh: OnceLock<Result<GpuBvh>>,
+}
+
+impl PreparedMesh {
+    /// A prepared mesh of the moved, subdivided `mesh`, uploaded as `gpu`.
+    pub fn new(
+        mesh: crate::scene::Mesh,
+        gpu: GpuMesh,
+        placement: crate::scene::Placement,
+        source: Option<Arc<crate::scene::Mesh>>,
+    ) -> PreparedMesh {
+        PreparedMesh {
+            points: mesh.referenced_positions(),
+            mesh: gpu,
+            placement,
+            source,
+            surface: (mesh.positions, mesh.faces),
+            bvh: OnceLock::new(),
+            gpu_bvh: OnceLock::new(),
+        }
+    }
+
+    /// The BVH of the surface, built on first use and kept (a turntable builds it once).
+    pub fn bvh(&self) -> &Bvh {
+        self.bvh.get_or_init(|| {
+            let t = std::time::Instant::now();
+            let bvh = Bvh::build(&self.surface.0, &self.surface.1);
+            log::info!("bvh of {} triangles: {:.1} ms", bvh.len(), t.elapsed().as_secs_f64() * 1e3);
+            bvh
+        })
+    }
+
+    /// The BVH on the device, uploaded on first use; an error where it does not fit.
+    pub fn gpu_bvh(&self, gpu: &Gpu) -> std::result::Result<&GpuBvh, &Error> {
+        self.gpu_bvh.get_or_init(|| GpuBvh::upload(gpu, self.bvh())).as_ref()
+    }
 }
 
 impl Engine {
@@ -101,6 +144,7 @@ impl Engine {
         let contrast = ContrastPass::new(&gpu);
         let quantize = QuantizePass::new(&gpu);
         let shaded = ShadedPass::new(&gpu);
+        let occlusion = OcclusionPass::new(&gpu);
         Engine {
             gpu,
             gbuffer,
@@ -109,6 +153,7 @@ impl Engine {
             contrast,
             quantize,
             shaded,
+            occlusion,
             mesh_cache: LastMade::new(),
             env_cache: LastMade::new(),
         }

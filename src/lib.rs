@@ -40,6 +40,7 @@ pub mod gbuffer;
 pub mod gpu;
 pub mod lines;
 pub mod math;
+pub mod occlusion;
 pub mod picture;
 pub mod pipeline;
 pub mod scene;

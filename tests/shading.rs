@@ -143,7 +143,7 @@ fn scene(e: &Engine, mesh: &Mesh, size: u32) -> Scene {
 }
 
 fn gpu_shade(e: &Engine, s: &Scene, env: &GpuEnv, p: &ShadeParams, gamma: f32) -> Vec<[f32; 4]> {
-    let buf = e.shading.run(&e.gpu, &s.gpu_gb, &s.curv, env, p, None).unwrap();
+    let buf = e.shading.run(&e.gpu, &s.gpu_gb, (&s.curv, None), env, p, None).unwrap();
     if gamma != 0.0 {
         e.contrast.run(&e.gpu, &buf, gamma, None);
     }
@@ -160,7 +160,8 @@ fn gpu_shading_matches_the_cpu_twin() {
         let genv = GpuEnv::upload(&e.gpu, &env, &lights);
         for name in ["diffuse", "plastic", "brushed"] {
             let p = ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY);
-            let (g, c) = (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, &s.desc, &p, &lights));
+            let (g, c) =
+                (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, (&s.desc, None), &p, &lights));
             let peak = c.iter().map(|v| v[0].max(v[1]).max(v[2])).fold(0.0, f32::max);
             let worst = g
                 .iter()

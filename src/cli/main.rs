@@ -167,6 +167,9 @@ fn view_verb(
         _ => None,
     };
     pipeline::check_outputs(verb, &spec, env, &out.output, out.raw.as_deref())?;
+    if verb == Verb::Render {
+        settings.render_job(spec.clone())?.check()?;
+    }
     let spec = spec.loaded()?;
     run_view(&engine(cli)?, verb, &settings, spec, out, cli.verbose)
 }

@@ -22,6 +22,7 @@ pub fn all() -> Vec<Mirror> {
         crate::analysis::MIRROR,
         crate::analysis::gpu::STEP_MIRROR,
         crate::gbuffer::MIRROR,
+        crate::occlusion::gpu::MIRROR,
         crate::shading::gpu::MIRROR,
         crate::stylize::contrast::gpu::MIRROR,
         crate::stylize::quantize::MIRROR,

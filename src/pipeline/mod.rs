@@ -10,6 +10,7 @@ use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::stitch::Stitch;
 use crate::lines::{self, stroke, svg, FeatureParams, LineKind, LineKinds, LineParams, LineStyle, Polyline};
+use crate::occlusion::{self, Occlusion, RayFrame};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding, NormalImage, NormalImageSpec};
 use crate::scene::{subdivide, Camera, CameraSpec, Mesh, NormalMode, Placement, Subdivide};
 use crate::shading::{env_from_world, GpuEnv, ShadeParams};
@@ -24,13 +25,15 @@ use glam::Vec3;
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use wgpu::util::DeviceExt;
 
 /// Host bytes per output pixel of a curvature view's raw channels, held whole until the EXR
 /// is written: the G-buffer (32) and descriptor (40) at the output size, their twelve float
 /// channels (48) and the encoded file (48 at most).
 const RAW_BYTES_PER_PIXEL: u64 = 168;
-/// The same for a render's linear radiance: the RGBA floats, their channels and the file.
-const RADIANCE_BYTES_PER_PIXEL: u64 = 48;
+/// The same for a render's linear radiance: the RGBA floats, their channels and the file,
+/// and an occlusion channel.
+const RADIANCE_BYTES_PER_PIXEL: u64 = 60;
 
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
 pub const DEFAULT_MODEL: &str = include_str!("../../assets/bunny.obj");
@@ -184,6 +187,8 @@ pub enum EnvSource {
     Studio,
     /// The built-in sky with a sun.
     Sky,
+    /// A uniform white sky of radiance 1: ambient occlusion alone, and the white furnace.
+    Uniform,
     /// An equirectangular .hdr or .exr file.
     File(PathBuf),
 }
@@ -215,6 +220,8 @@ pub struct RenderJob {
     pub tonemap: Tonemap,
     /// Cartoon quantization of the shaded picture (Figure 10, bottom).
     pub quantize: Option<QuantizeParams>,
+    /// Ambient occlusion on the diffuse term.
+    pub occlusion: crate::occlusion::OcclusionParams,
 }
 
 /// Loads a normal image, saying at -v what its guesses chose.
@@ -418,12 +425,8 @@ impl ViewSpec {
             (NormalMode::Flat, _) | (_, 0) => mesh,
             (NormalMode::Auto { crease_angle }, levels) => subdivide::subdivide(&mesh, levels, crease_angle),
         };
-        Ok(PreparedMesh {
-            points: mesh.referenced_positions(),
-            mesh: engine.upload_mesh(&mesh, self.normals, color)?,
-            placement,
-            source,
-        })
+        let gpu = engine.upload_mesh(&mesh, self.normals, color)?;
+        Ok(PreparedMesh::new(mesh, gpu, placement, source))
     }
 
     /// The line settings at the G-buffer's resolution (`supersample` times the output's).
@@ -647,6 +650,9 @@ pub struct Frame {
     pub unwarped: Option<RgbaImage>,
     /// Linear radiance RGBA at the output size (renders asked for [`Extras::radiance`]).
     pub radiance: Option<Vec<[f32; 4]>>,
+    /// Ambient occlusion at the output size, premultiplied by coverage like the radiance
+    /// (renders with occlusion on, asked for [`Extras::radiance`]).
+    pub occlusion: Option<Vec<f32>>,
     /// The G-buffer and the descriptor at the output size (curvature views asked for
     /// [`Extras::descriptor`]).
     pub descriptor: Option<(GBuffer, Descriptor)>,
@@ -679,6 +685,7 @@ impl Frame {
             picture,
             unwarped: None,
             radiance: None,
+            occlusion: None,
             descriptor: None,
             lines,
             decor: Decor::default(),
@@ -818,6 +825,7 @@ pub fn load_env(source: &EnvSource, exposure: f32) -> Result<(Environment, Vec<S
     let (mut env, warnings) = match source {
         EnvSource::Studio => (Environment::studio(), vec![]),
         EnvSource::Sky => (Environment::sky(), vec![]),
+        EnvSource::Uniform => (Environment::uniform(), vec![]),
         EnvSource::File(path) => {
             let (env, bad) = Environment::load(path)?;
             let w = (bad > 0)
@@ -851,24 +859,65 @@ impl RenderJob {
     }
 
     /// Eq. 2 with warp magnitude `alpha`, then Eq. 3 with `gamma`, on the device: the
-    /// radiance buffer of the G-buffer and curvature given.
+    /// radiance buffer of the G-buffer, curvature and ambient occlusion given.
     fn shade(
         &self,
         engine: &Engine,
-        (gb, curv, camera, window): (&GpuGBuffer, &wgpu::Buffer, &Camera, Rect),
+        (gb, buffers, camera, window): (&GpuGBuffer, (&wgpu::Buffer, Option<&wgpu::Buffer>), &Camera, Rect),
         env: &PreparedEnv,
         (alpha, gamma): (f32, f32),
     ) -> Result<wgpu::Buffer> {
         let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
         let params = ShadeParams::new(alpha, self.material, camera, frame).in_window(window);
-        let radiance = engine.shading.run(&engine.gpu, gb, curv, &env.env, &params, None)?;
+        let radiance = engine.shading.run(&engine.gpu, gb, buffers, &env.env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
         }
         Ok(radiance)
     }
 
-    fn check(&self) -> Result<()> {
+    /// The ambient occlusion of the analysed window `a` (of `subject`, supersampled `k`
+    /// times) at warp magnitude `alpha`, or `None` with occlusion off: traced on the device
+    /// where the analysis runs there and the BVH fits it, else on the CPU.
+    fn occlusion(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        a: &Analysed,
+        (k, alpha): (u32, f32),
+    ) -> Result<Option<Occluded>> {
+        if self.occlusion.mode == Occlusion::Off {
+            return Ok(None);
+        }
+        let Subject::Mesh(prepared) = subject else { return Err(occlusion::needs_mesh()) };
+        let rays = RayFrame::new(&a.camera, k, prepared.bvh().radius, &self.occlusion, alpha);
+        if self.view.device.resolve(engine) == AnalysisDevice::Gpu {
+            match prepared.gpu_bvh(&engine.gpu) {
+                Ok(bvh) => {
+                    let buffer =
+                        engine.occlusion.run(&engine.gpu, (&a.gpu_gb, &a.curv), bvh, &rays, a.window);
+                    return Ok(Some(Occluded { buffer, values: None }));
+                }
+                Err(e) => log::info!("occlusion on the CPU: {e}"),
+            }
+        }
+        let values = occlusion::cpu::occlusion(prepared.bvh(), &rays, (&a.gb, &a.desc.curv), a.window);
+        let buffer = engine.gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.occlusion.ao"),
+            contents: bytemuck::cast_slice(&values),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        Ok(Some(Occluded { buffer, values: Some(values) }))
+    }
+
+    /// Checks the job's numbers and that its occlusion has a mesh to trace (before any
+    /// device opens, so the error comes where no adapter exists too).
+    pub fn check(&self) -> Result<()> {
+        self.occlusion.check()?;
+        let image = matches!(self.view.input, Input::NormalImage { .. } | Input::NormalImageData(_));
+        if image && self.occlusion.mode != Occlusion::Off {
+            return Err(occlusion::needs_mesh());
+        }
         crate::settings::check_range("warping.alpha", self.alpha)?;
         contrast::check_gamma(self.gamma)?;
         crate::settings::check_range("shading.lights", self.lights as f64)?;
@@ -876,8 +925,26 @@ impl RenderJob {
     }
 }
 
+/// A window's ambient occlusion: on the device for the shading, and on the host where it was
+/// traced there.
+struct Occluded {
+    buffer: wgpu::Buffer,
+    values: Option<Vec<f32>>,
+}
+
+impl Occluded {
+    /// The values on the host (read back where they were traced on the device).
+    fn values(&self, engine: &Engine) -> Result<Vec<f32>> {
+        match &self.values {
+            Some(v) => Ok(v.clone()),
+            None => Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &self.buffer)?)),
+        }
+    }
+}
+
 /// A warped-lighting render in memory: the picture (quantized when asked), the unwarped
-/// one for `compare`, and the linear radiance when asked, from one shading pass each.
+/// one for `compare`, and the linear radiance (and ambient occlusion) when asked, from one
+/// shading pass each.
 pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<Frame> {
     let v = &job.view.sized()?;
     job.check()?;
@@ -898,9 +965,12 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
         )?;
     }
     let mut radiance = extras.radiance.then(|| vec![[0.0f32; 4]; (w * h) as usize]);
+    let occluded = job.occlusion.mode != Occlusion::Off;
+    let mut ao_picture = (extras.radiance && occluded).then(|| vec![0.0f32; (w * h) as usize]);
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
-        let shade = |alpha: f32, gamma: f32| -> Result<Vec<[f32; 4]>> {
-            let on = (&a.gpu_gb, &a.curv, &a.camera, a.window);
+        let ao = t.time("occlusion", || job.occlusion(engine, &subject, a, (k, job.alpha)))?;
+        let shade = |alpha: f32, gamma: f32, ao: Option<&Occluded>| -> Result<Vec<[f32; 4]>> {
+            let on = (&a.gpu_gb, (&a.curv, ao.map(|o| &o.buffer)), &a.camera, a.window);
             let radiance = job.shade(engine, on, &prepared_env, (alpha, gamma))?;
             Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
         };
@@ -914,15 +984,24 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
             };
             Ok(tiled::core_of(&region, &tile.region.scaled(k), k, &tile.core))
         };
-        let values = t.time("shading", || shade(job.alpha, job.gamma))?;
+        let values = t.time("shading", || shade(job.alpha, job.gamma, ao.as_ref()))?;
         tiled::paste_picture(&mut picture, &tile.core, &t.time("stylize", || finish(&values))?);
+        let window = a.window.scaled_down(k);
         if let Some(r) = &mut radiance {
-            let window = a.window.scaled_down(k);
             let part = window.crop(&shaded::downsample_radiance(&values, &a.gb, k), &tile.core);
             crate::tiles::paste(r, w, &tile.core, &part);
         }
+        if let (Some(out), Some(ao)) = (&mut ao_picture, &ao) {
+            let part = window.crop(&shaded::downsample_covered(&ao.values(engine)?, &a.gb, k), &tile.core);
+            crate::tiles::paste(out, w, &tile.core, &part);
+        }
         if let Some(u) = &mut unwarped {
-            let values = t.time("shading", || shade(0.0, 0.0))?;
+            // Warped occlusion at α = 0 is plain occlusion.
+            let plain = match job.occlusion.mode {
+                Occlusion::Warped => t.time("occlusion", || job.occlusion(engine, &subject, a, (k, 0.0)))?,
+                _ => None,
+            };
+            let values = t.time("shading", || shade(0.0, 0.0, plain.as_ref().or(ao.as_ref())))?;
             tiled::paste_picture(u, &tile.core, &t.time("stylize", || finish(&values))?);
         }
         Ok(())
@@ -930,6 +1009,7 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let mut frame = Frame::new(crate::Verb::Render, picture, lines);
     frame.unwarped = unwarped;
     frame.radiance = radiance;
+    frame.occlusion = ao_picture;
     frame.warnings = prepared_env.warnings.clone();
     frame.timings = timings;
     Ok(frame)
@@ -969,8 +1049,11 @@ pub fn resident_frame(
     };
     timings.add("gbuffer", t);
     let curv = timings.time("analysis", || engine.analyse(&gb, &v.analysis, None))?.curv;
-    let radiance = timings
-        .time("shading", || job.shade(engine, (&gb, &curv, &camera, whole), &env, (job.alpha, job.gamma)))?;
+    if job.occlusion.mode != Occlusion::Off {
+        return Err(Error::Invalid("a frame kept on the device has no ambient occlusion".into()));
+    }
+    let on = (&gb, (&curv, None), &camera, whole);
+    let radiance = timings.time("shading", || job.shade(engine, on, &env, (job.alpha, job.gamma)))?;
     let picture = timings.time("view", || {
         engine.shaded.run(&engine.gpu, &gb, &radiance, (job.tonemap, v.background), (k, premultiplied))
     });
@@ -1003,11 +1086,12 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
     let files = match &frame.radiance {
         Some(rgba) if exr => {
             let (w, h) = v.size;
-            let channels = ["R", "G", "B", "A"]
+            let mut channels: Vec<(&str, Vec<f32>)> = ["R", "G", "B", "A"]
                 .iter()
                 .enumerate()
                 .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
                 .collect();
+            channels.extend(frame.occlusion.take().map(|ao| ("ao", ao)));
             vec![(output, export::encode_exr(output, w, h, channels)?)]
         }
         _ if job.compare => vec![(output, export::encode_png(output, &frame.finished(v))?)],

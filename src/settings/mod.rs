@@ -17,6 +17,7 @@ pub use values::{MapChoice, MaterialName, Rgb8, Sharpness, Size, Value};
 
 use crate::analysis::{AnalysisParams, Importance};
 use crate::lines::{FeatureParams, LineKinds, LineParams, LineStyle};
+use crate::occlusion::{Distance, Occlusion, OcclusionParams};
 use crate::pipeline::{AnalysisDevice, CurvatureJob, EnvSource, Input, LineOverlay, RenderJob, ViewSpec};
 use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
@@ -170,7 +171,7 @@ settings! {
     }
     /// Environment lighting and materials (Eq. 2).
     shading: ShadingSettings {
-        env: EnvSource = EnvSource::Studio; "env", "Environment: studio, sky, or an equirectangular .hdr / .exr file";
+        env: EnvSource = EnvSource::Studio; "env", "Environment: studio, sky, uniform (white, radiance 1: occlusion alone), or an equirectangular .hdr / .exr file";
         env_rotate: f32 = 0.0, -1e6 ..= 1e6; "env-rotate", "Turn the environment about the up axis, degrees";
         exposure: f32 = 0.0, -30 ..= 30; "exposure", "Exposure in stops";
         lights: usize = 54, 1 ..= 4096; "lights", "Pre-sampled environment lights (median cut)";
@@ -178,6 +179,13 @@ settings! {
         color: Option<Rgb8> = None; "color", "Base colour #rrggbb (sRGB); default: the mesh's own, else light grey";
         tonemap: Tonemap = Tonemap::Filmic; "tonemap", "filmic or clamp";
         compare: bool = false; "compare", "Unwarped | warped side by side (Figure 9)";
+    }
+    /// Ambient occlusion by rays against the mesh (Section 6.1's off-line renderer).
+    occlusion: OcclusionSettings {
+        mode: Occlusion = Occlusion::Off; "ao", "Ambient occlusion on the diffuse term: off, plain, or warped (the rays whose light the warp of Eq. 2 sends below the horizon are dark; Figure 9)";
+        samples: u32 = 32, 1 ..= 4096; "ao-samples", "Occlusion rays per output pixel, spread over its supersamples (at least one each)";
+        distance: Distance = Distance::Unbounded, 1e-6 ..= 1e6; "ao-distance", "How far occluders count, as a fraction of the model's bounding radius, or unbounded";
+        seed: u32 = 0; "seed", "Seed of the rays' sample sequences (a seed gives the same picture every time)";
     }
     /// Contrast (Eq. 3) and cartoon quantization (Winnemöller et al. 2006).
     stylize: StylizeSettings {
@@ -256,6 +264,7 @@ impl Verb {
                 "lines",
                 "warping",
                 "shading",
+                "occlusion",
                 "stylize",
             ],
             Verb::Curvature => {
@@ -433,6 +442,12 @@ impl Settings {
             compare: s.compare,
             tonemap: s.tonemap,
             quantize: self.quantize(false)?,
+            occlusion: OcclusionParams {
+                mode: self.occlusion.mode,
+                samples: self.occlusion.samples,
+                distance: self.occlusion.distance,
+                seed: self.occlusion.seed,
+            },
         })
     }
 

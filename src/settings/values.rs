@@ -277,12 +277,43 @@ impl Value for MaterialName {
     }
 }
 
+impl Value for crate::occlusion::Distance {
+    const EXPECTS: &'static str = "unbounded or a number";
+    fn parse(text: &str) -> Result<Self, String> {
+        match text.trim() {
+            "unbounded" | "inf" => Ok(crate::occlusion::Distance::Unbounded),
+            t => f32::parse(t)
+                .map(crate::occlusion::Distance::Radius)
+                .map_err(|_| format!(": expected {}", Self::EXPECTS)),
+        }
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::String(s) => Self::parse(s),
+            other => f32::from_toml(other).map(crate::occlusion::Distance::Radius),
+        }
+    }
+    fn to_toml(&self) -> Option<toml::Value> {
+        match self {
+            crate::occlusion::Distance::Unbounded => text_toml("unbounded"),
+            crate::occlusion::Distance::Radius(d) => d.to_toml(),
+        }
+    }
+    fn number(&self) -> Option<f64> {
+        match self {
+            crate::occlusion::Distance::Unbounded => None,
+            crate::occlusion::Distance::Radius(d) => d.number(),
+        }
+    }
+}
+
 impl Value for EnvSource {
-    const EXPECTS: &'static str = "studio, sky or a .hdr / .exr file";
+    const EXPECTS: &'static str = "studio, sky, uniform or a .hdr / .exr file";
     fn parse(text: &str) -> Result<Self, String> {
         Ok(match text.trim() {
             "studio" => EnvSource::Studio,
             "sky" => EnvSource::Sky,
+            "uniform" => EnvSource::Uniform,
             "" => return Err(format!(": expected {}", Self::EXPECTS)),
             path => EnvSource::File(PathBuf::from(path)),
         })
@@ -291,6 +322,7 @@ impl Value for EnvSource {
         text_toml(match self {
             EnvSource::Studio => "studio".to_string(),
             EnvSource::Sky => "sky".to_string(),
+            EnvSource::Uniform => "uniform".to_string(),
             EnvSource::File(p) => p.to_string_lossy().into_owned(),
         })
     }
@@ -315,6 +347,10 @@ macro_rules! choices {
     };
 }
 
+choices!(crate::occlusion::Occlusion, "off, plain or warped",
+    crate::occlusion::Occlusion::Off => "off" | "false" | "none",
+    crate::occlusion::Occlusion::Plain => "plain" | "true",
+    crate::occlusion::Occlusion::Warped => "warped");
 choices!(UpAxis, "y or z", UpAxis::Y => "y", UpAxis::Z => "z");
 choices!(Tonemap, "filmic or clamp", Tonemap::Filmic => "filmic", Tonemap::Clamp => "clamp");
 choices!(AnalysisDevice, "auto, gpu or cpu",

@@ -18,9 +18,18 @@ pub fn tangent(n: Vec3, u: Vec2) -> Vec3 {
     t.normalize()
 }
 
-/// One pixel of Eq. 2 with the BRDF materials (the CPU twin of shading.wgsl's loop).
-pub fn shade_brdf(p: &ShadeParams, n: Vec3, e: Vec3, base: Vec3, curv: [f32; 4], lights: &[Light]) -> Vec3 {
+/// One pixel of Eq. 2 with the BRDF materials (the CPU twin of shading.wgsl's loop); the
+/// ambient occlusion `ao` multiplies the diffuse reflectance.
+pub fn shade_brdf(
+    p: &ShadeParams,
+    n: Vec3,
+    e: Vec3,
+    (base, ao): (Vec3, f32),
+    curv: [f32; 4],
+    lights: &[Light],
+) -> Vec3 {
     let (rd, rs) = p.material.reflectances(base);
+    let rd = rd * ao;
     let frame = Frame { u: Vec2::new(curv[2], curv[3]) };
     let lam = warping::lambdas(p.alpha, curv[0], curv[1]);
     let t = tangent(n, frame.u);
@@ -40,8 +49,14 @@ pub fn shade_brdf(p: &ShadeParams, n: Vec3, e: Vec3, base: Vec3, curv: [f32; 4],
     out
 }
 
-/// The CPU twin of the shading pass for BRDF materials: (radiance, λu λv) per pixel.
-pub fn cpu(gb: &GBuffer, desc: &Descriptor, params: &ShadeParams, lights: &[Light]) -> Vec<[f32; 4]> {
+/// The CPU twin of the shading pass for BRDF materials: (radiance, λu λv) per pixel; `ao`
+/// is each pixel's ambient occlusion.
+pub fn cpu(
+    gb: &GBuffer,
+    (desc, ao): (&Descriptor, Option<&[f32]>),
+    params: &ShadeParams,
+    lights: &[Light],
+) -> Vec<[f32; 4]> {
     let view_lights = params.view_lights(lights);
     (0..gb.texels.len())
         .map(|i| {
@@ -53,7 +68,8 @@ pub fn cpu(gb: &GBuffer, desc: &Descriptor, params: &ShadeParams, lights: &[Ligh
             let e = params.eye(x, y);
             let base = Vec3::from_slice(&gb.albedo[i][..3]);
             let c = desc.curv[i];
-            let l = shade_brdf(params, Vec3::new(t[0], t[1], t[2]), e, base, c, &view_lights);
+            let ao = ao.map_or(1.0, |a| a[i]);
+            let l = shade_brdf(params, Vec3::new(t[0], t[1], t[2]), e, (base, ao), c, &view_lights);
             let lam = warping::lambdas(params.alpha, c[0], c[1]);
             [l.x, l.y, l.z, lam.x * lam.y]
         })

@@ -157,6 +157,13 @@ impl Environment {
         })
     }
 
+    /// A uniform white sky of radiance 1 everywhere: shading under it is the diffuse
+    /// albedo times what reaches the surface (ambient occlusion alone), and a closed convex
+    /// white object in it has the sky's radiance (the white furnace).
+    pub fn uniform() -> Environment {
+        Environment::from_fn(64, 32, |_| Vec3::ONE)
+    }
+
     /// Multiplies every texel by 2^ev.
     pub fn expose(&mut self, ev: f32) {
         let k = 2f32.powf(ev);

@@ -72,7 +72,8 @@ struct Uniforms {
     ortho: u32,
     tan_half: f32,
     aspect: f32,
-    pad: [f32; 3],
+    occluded: u32,
+    pad: [f32; 2],
     frame: [u32; 2],
     origin: [u32; 2],
     env_from_view: [[f32; 4]; 3],
@@ -107,6 +108,7 @@ impl ShadingPass {
                 texture(5, float),
                 sampler(6),
                 storage(7, false),
+                storage(8, true),
             ],
         );
         let pipeline = compute::pipeline(gpu, "lightwarp.shading", SOURCE, &[&layout]);
@@ -122,11 +124,12 @@ impl ShadingPass {
     }
 
     /// Shades every pixel; returns the radiance buffer ((r, g, b, λu λv) per pixel).
+    /// `ao`, one f32 a pixel ([`crate::occlusion`]), multiplies the diffuse reflectance.
     pub fn run(
         &self,
         gpu: &Gpu,
         gb: &GpuGBuffer,
-        curv: &wgpu::Buffer,
+        (curv, ao): (&wgpu::Buffer, Option<&wgpu::Buffer>),
         env: &GpuEnv,
         p: &ShadeParams,
         timing: Option<&crate::gpu::timer::Timing>,
@@ -147,7 +150,8 @@ impl ShadingPass {
             ortho: p.ortho as u32,
             tan_half: p.tan_half,
             aspect: p.aspect,
-            pad: [0.0; 3],
+            occluded: ao.is_some() as u32,
+            pad: [0.0; 2],
             frame: [p.frame.0, p.frame.1],
             origin: [p.origin.0, p.origin.1],
             env_from_view: cols.map(|c| [c[0], c[1], c[2], 0.0]),
@@ -160,6 +164,14 @@ impl ShadingPass {
             mapped_at_creation: false,
         });
         let lights = env.light_buffer(gpu, p);
+        let open = ao.is_none().then(|| {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("lightwarp.shading.no-ao"),
+                contents: &[0; 4],
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        });
+        let ao = ao.or(open.as_ref()).expect("one of the two");
         let gview = gb.texture.create_view(&Default::default());
         let aview = gb.albedo.create_view(&Default::default());
         let group = bind(
@@ -174,6 +186,7 @@ impl ShadingPass {
                 wgpu::BindingResource::TextureView(&env.view),
                 wgpu::BindingResource::Sampler(&self.sampler),
                 out.as_entire_binding(),
+                ao.as_entire_binding(),
             ],
         );
         let mut enc = gpu.device.create_command_encoder(&Default::default());

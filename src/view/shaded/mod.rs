@@ -51,6 +51,13 @@ pub fn side_by_side(left: &RgbaImage, right: &RgbaImage) -> RgbaImage {
     out
 }
 
+/// One value a sample at `k` x `k` samples per pixel averaged down, premultiplied by
+/// coverage like [`downsample_radiance`] (ambient occlusion for EXR output).
+pub fn downsample_covered(values: &[f32], gb: &GBuffer, k: u32) -> Vec<f32> {
+    let wide: Vec<[f32; 4]> = values.iter().map(|&v| [v, 0.0, 0.0, 0.0]).collect();
+    downsample_radiance(&wide, gb, k).into_iter().map(|p| p[0]).collect()
+}
+
 /// Radiance at `k` x `k` samples per pixel averaged down to linear, premultiplied RGBA
 /// (alpha = the covered fraction), for EXR output.
 pub fn downsample_radiance(radiance: &[[f32; 4]], gb: &GBuffer, k: u32) -> Vec<[f32; 4]> {

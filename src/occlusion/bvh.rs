@@ -1,0 +1,158 @@
+//! Rays against the mesh: a binary bounding volume hierarchy from obvhs (PLOC with
+//! reinsertion; ARCHITECTURE.md says why), built once per prepared mesh. The CPU traverses it
+//! with obvhs; the GPU traverses the same tree flattened for `occlusion.wgsl`.
+
+use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::builder::build_bvh2;
+use obvhs::bvh2::Bvh2;
+use obvhs::ray::Ray;
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+/// The deepest binary tree the GPU's traversal stack holds (`STACK` in occlusion.wgsl, less
+/// the two slots a visit pushes).
+pub const GPU_DEPTH: usize = 62;
+
+/// A triangle as the ray test reads it: a corner and the two edges from it.
+#[derive(Clone, Copy, Debug)]
+struct Edges {
+    v0: Vec3A,
+    e1: Vec3A,
+    e2: Vec3A,
+}
+
+impl Edges {
+    fn new(t: &Triangle) -> Edges {
+        Edges { v0: t.v0, e1: t.v1 - t.v0, e2: t.v2 - t.v0 }
+    }
+
+    /// Möller–Trumbore from either side: whether the ray hits in (0, reach). The same
+    /// arithmetic as `hits` in occlusion.wgsl.
+    #[inline(always)]
+    fn hits(&self, o: Vec3A, d: Vec3A, reach: f32) -> bool {
+        let p = d.cross(self.e2);
+        let det = self.e1.dot(p);
+        if det.abs() < 1e-20 {
+            return false;
+        }
+        let f = 1.0 / det;
+        let s = o - self.v0;
+        let u = f * s.dot(p);
+        if !(0.0..=1.0).contains(&u) {
+            return false;
+        }
+        let q = s.cross(self.e1);
+        let v = f * d.dot(q);
+        if v < 0.0 || u + v > 1.0 {
+            return false;
+        }
+        let t = f * self.e2.dot(q);
+        t > 0.0 && t < reach
+    }
+}
+
+/// How much each triangle's box grows on every side, as a fraction of the bounding radius:
+/// a triangle in an axis-aligned plane (every CAD model has them) has a box of zero
+/// thickness, which a slab test meets only where its rounding allows.
+pub const BOX_PADDING: f32 = 1e-6;
+
+/// The boxes the trees are built on: each triangle's, grown by [`BOX_PADDING`].
+fn boxes(tris: &[Triangle], radius: f32) -> Vec<Aabb> {
+    let pad = Vec3A::splat(BOX_PADDING * radius.max(f32::MIN_POSITIVE));
+    tris.iter()
+        .map(|t| {
+            let b = obvhs::Boundable::aabb(t);
+            Aabb { min: b.min - pad, max: b.max + pad }
+        })
+        .collect()
+}
+
+/// The triangles of a mesh in a BVH.
+pub struct Bvh {
+    tree: Bvh2,
+    /// The triangles in the order of the tree's leaves.
+    tris: Vec<Edges>,
+    gpu: OnceLock<GpuLayout>,
+    /// Half the diagonal of the mesh's bounding box.
+    pub radius: f32,
+}
+
+/// The binary tree as occlusion.wgsl reads it: two `vec4` a node ((min, count), (max, index),
+/// count and index as bits; count 0 an inner node whose children are index and index + 1),
+/// three a triangle (v0, e1, e2) in leaf order.
+pub struct GpuLayout {
+    /// The nodes, root first.
+    pub nodes: Vec<[f32; 4]>,
+    /// The triangles.
+    pub tris: Vec<[f32; 4]>,
+    /// The tree's depth (a leaf under the root: 2).
+    pub depth: usize,
+}
+
+impl Bvh {
+    /// The BVH of the triangles `faces` of `positions` (obvhs's fast preset: for occlusion
+    /// rays it traverses as fast as the medium one, BENCHMARKS.md).
+    pub fn build(positions: &[Vec3], faces: &[[u32; 3]]) -> Bvh {
+        let source: Vec<Triangle> = faces
+            .iter()
+            .map(|f| {
+                let p = f.map(|i| Vec3A::from(positions[i as usize]));
+                Triangle { v0: p[0], v1: p[1], v2: p[2] }
+            })
+            .collect();
+        let radius = super::bounding_radius(positions);
+        let tree = match source.is_empty() {
+            true => Bvh2::default(),
+            false => {
+                build_bvh2(&boxes(&source, radius), BvhBuildParams::fast_build(), &mut Duration::default())
+            }
+        };
+        let tris = tree.primitive_indices.iter().map(|&i| Edges::new(&source[i as usize])).collect();
+        Bvh { tree, tris, gpu: OnceLock::new(), radius }
+    }
+
+    /// Whether the ray from `o` along unit `d` meets a triangle before `reach` (which may be
+    /// infinite).
+    pub fn occluded(&self, o: Vec3, d: Vec3, reach: f32) -> bool {
+        if self.tris.is_empty() {
+            return false;
+        }
+        let (o, d) = (Vec3A::from(o), Vec3A::from(d));
+        let ray = Ray::new(o, d, 0.0, reach);
+        let hit = |_: &Ray, id: usize| if self.tris[id].hits(o, d, reach) { 0.0 } else { f32::INFINITY };
+        !self.tree.ray_traverse_miss(ray, hit)
+    }
+
+    /// The tree as the GPU reads it, laid out on first use.
+    pub fn gpu_layout(&self) -> &GpuLayout {
+        self.gpu.get_or_init(|| {
+            let word = |x: u32| f32::from_bits(x);
+            let nodes = self
+                .tree
+                .nodes
+                .iter()
+                .flat_map(|n| {
+                    let (lo, hi) = (n.aabb.min, n.aabb.max);
+                    [[lo.x, lo.y, lo.z, word(n.prim_count)], [hi.x, hi.y, hi.z, word(n.first_index)]]
+                })
+                .collect();
+            let tris =
+                self.tris.iter().flat_map(|e| [e.v0, e.e1, e.e2].map(|v| v.extend(0.0).to_array())).collect();
+            let depth = if self.tree.nodes.is_empty() { 0 } else { self.tree.depth(0) };
+            GpuLayout { nodes, tris, depth }
+        })
+    }
+
+    /// Triangles in the tree.
+    pub fn len(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Whether it holds no triangle.
+    pub fn is_empty(&self) -> bool {
+        self.tris.is_empty()
+    }
+}
