@@ -21,6 +21,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("chrome", include_str!("../styles/chrome.toml")),
     ("hatch", include_str!("../styles/hatch.toml")),
     ("technical", include_str!("../styles/technical.toml")),
+    ("occlusion", include_str!("../styles/occlusion.toml")),
 ];
 
 /// The verb a style runs under `typed`: a `render` with a preset for another verb

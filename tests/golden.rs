@@ -78,8 +78,20 @@ fn every_verb_and_preset_renders_as_recorded() {
             let got = image::open(&png).unwrap().to_rgba8();
             let want = image::open(&want).unwrap_or_else(|e| panic!("{}: {e}", want.display())).to_rgba8();
             assert_eq!(got.dimensions(), want.dimensions(), "{name} on {backend}: size");
-            let diff = got.as_raw().iter().zip(want.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0);
-            assert!(diff <= 1, "{name} on {backend}: {diff} levels from the recorded picture");
+            let diffs: Vec<u8> =
+                got.as_raw().iter().zip(want.as_raw()).map(|(a, b)| a.abs_diff(*b)).collect();
+            let diff = diffs.iter().copied().max().unwrap_or(0);
+            if name == "render-occlusion" {
+                // Rays: a normal one bit off on another host can turn a grazing ray, one of
+                // the 8 of a sample (1/32 of the pixel: 8 levels at most per ray).
+                let far = diffs.iter().filter(|d| **d > 1).count();
+                assert!(
+                    far * 100 <= diffs.len() && diff <= 24,
+                    "{name} on {backend}: {far} values apart, {diff} levels"
+                );
+            } else {
+                assert!(diff <= 1, "{name} on {backend}: {diff} levels from the recorded picture");
+            }
             exact += usize::from(diff == 0);
             compared += 1;
         }

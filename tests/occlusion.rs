@@ -75,6 +75,34 @@ fn an_open_plane_has_occlusion_one_everywhere() {
     }
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_curved_closed_surface_does_not_occlude_itself() {
+    // A sphere of 48 x 96 facets, subdivided: the shading normals differ from the facets'
+    // planes, so rays leave at grazing angles through neighbouring facets unless the origin
+    // is off the surface. Only rays within a degree or so of the horizon may still be lost
+    // (a cosine weight of 3e-4 a degree squared).
+    let sphere = lightwarp::scene::procedural::uv_sphere(Vec3::ZERO, 1.0, 48, 96);
+    let input = Input::MeshData(Arc::new(sphere));
+    for e in common::engines() {
+        for device in ["cpu", "gpu"] {
+            let mut s = settings(64, (Vec3::new(0.0, 0.4, 3.0), Vec3::ZERO, Vec3::Y), None, 64);
+            s.scene.subdivide = lightwarp::scene::Subdivide::Levels(1);
+            s.set("analysis.device", &toml::Value::String(device.into())).unwrap();
+            let ao = occlusion(e, &s, &input);
+            let covered: Vec<f32> = ao.iter().copied().filter(|a| !a.is_nan()).collect();
+            let mean = covered.iter().sum::<f32>() / covered.len() as f32;
+            let worst = covered.iter().copied().fold(1.0, f32::min);
+            assert!(covered.len() > 1500, "the sphere is in the picture");
+            assert!(
+                mean > 0.999 && worst >= 1.0 - 2.0 / 64.0,
+                "{} {device}: mean {mean}, worst {worst}",
+                common::name(e)
+            );
+        }
+    }
+}
+
 /// A floor (y = 0, x > 0) and a wall (x = 0) `l` units long, seen from above over x in
 /// [0, 1]; returns each image column's mean occlusion and its x.
 fn corner_columns(e: &Engine, l: f32, distance: Option<f32>, device: &str) -> Vec<(f32, f32)> {

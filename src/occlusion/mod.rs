@@ -285,6 +285,33 @@ mod tests {
     }
 
     #[test]
+    fn the_sampled_form_is_eq_2_with_the_jacobian() {
+        // Module doc: (1/π) ∫ V(W⁻¹ℓ') ⟨n·W⁻¹ℓ'⟩ J(ℓ') dℓ' over ℓ' above the surface equals
+        // the cosine-weighted mean of V(ω) [n·W(ω) > 0]. Both estimated, for a tilted normal,
+        // anisotropic λ and an occluder that hides the directions with x > 0.2 (without J
+        // the direct form is 0.56 where both are 0.45).
+        let n = Vec3::new(0.3, 0.2, 0.93).normalize();
+        let frame = Frame { u: Vec2::from_angle(0.4) };
+        let visible = |d: Vec3| d.x <= 0.2;
+        let m = 400_000;
+        for lam in [Vec2::new(1.6, 0.8), Vec2::new(0.7, 0.6), Vec2::new(1.7, 1.5)] {
+            let (mut sampled, mut direct) = (0.0f64, 0.0f64);
+            for i in 0..m {
+                let u = sample([12345, 678], i);
+                let w = cosine_dir(n, u);
+                sampled += (visible(w) && lit_after_warp(n, w, frame, lam)) as u32 as f64;
+                let local = frame.to_local(w);
+                let l = frame.to_view(warping::warp_inv(local, lam));
+                if n.dot(l) > 0.0 && visible(l) {
+                    direct += (warping::jacobian(local, lam) * n.dot(l) / n.dot(w)) as f64;
+                }
+            }
+            let (sampled, direct) = (sampled / m as f64, direct / m as f64);
+            assert!((sampled - direct).abs() < 0.01, "λ {lam}: sampled {sampled:.4}, direct {direct:.4}");
+        }
+    }
+
+    #[test]
     fn basis_is_orthonormal_even_at_the_pole() {
         for n in
             [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(1e-8, 0.0, -1.0).normalize(), Vec3::new(0.6, 0.0, 0.8)]
