@@ -79,6 +79,8 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let cpu_times = cpu_stages(&cpu_gb, &params);
             let style_times = stylize_stages(engine, &cpu_gb)?;
             let input_times = input_stages(&cpu_gb, &mesh)?;
+            let occlusion_times =
+                occlusion_stages(engine, (&gb, &cpu_gb), (&desc.curv, &cpu_desc), &mesh, &camera);
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
@@ -90,7 +92,9 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
-            for (name, d) in style_times.into_iter().chain(input_times).chain(view_times) {
+            for (name, d) in
+                style_times.into_iter().chain(input_times).chain(view_times).chain(occlusion_times)
+            {
                 rows.add(name, d, None);
             }
             for (name, d) in cpu_times {
@@ -197,6 +201,46 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
         crate::lines::FeatureParams { ridges: true, valleys: true, suggestive: true, ..Default::default() };
     let _ = crate::lines::features::extract(gb, desc, &all, &LineParams::default());
     rows.push(("cpu lines.features: ridges, valleys, suggestive", t.elapsed()));
+    rows
+}
+
+/// Rays a pixel of the occlusion rows.
+const BENCH_RAYS: u32 = 8;
+
+/// The occlusion stage on the bench mesh: its BVH, and plain and warped occlusion with
+/// [`BENCH_RAYS`] rays a pixel, on the CPU and (on a real GPU: on a software adapter it is
+/// an order of magnitude slower than the CPU path) the device.
+fn occlusion_stages(
+    engine: &Engine,
+    (gpu_gb, gb): (&crate::gbuffer::GpuGBuffer, &crate::GBuffer),
+    (curv, desc): (&wgpu::Buffer, &crate::Descriptor),
+    mesh: &crate::scene::Mesh,
+    camera: &crate::scene::Camera,
+) -> Vec<(&'static str, Duration)> {
+    use crate::occlusion::{self, bvh::Bvh, Occlusion, OcclusionParams, RayFrame};
+    let t = Instant::now();
+    let bvh = Bvh::build(&mesh.positions, &mesh.faces);
+    let mut rows = vec![("cpu occlusion.bvh: build", t.elapsed())];
+    let window = crate::tiles::Rect::whole(gb.width, gb.height);
+    let gpu_bvh = (engine.gpu.info.device_type != wgpu::DeviceType::Cpu)
+        .then(|| occlusion::gpu::GpuBvh::upload(&engine.gpu, &bvh).ok())
+        .flatten();
+    for (name, gpu_name, mode) in [
+        ("cpu occlusion: plain, 8 rays a pixel", "gpu occlusion: plain, 8 rays a pixel", Occlusion::Plain),
+        ("cpu occlusion: warped, 8 rays a pixel", "gpu occlusion: warped, 8 rays a pixel", Occlusion::Warped),
+    ] {
+        let params = OcclusionParams { mode, samples: BENCH_RAYS, ..Default::default() };
+        let rays = RayFrame::new(camera, 1, bvh.radius, &params, 0.2);
+        let t = Instant::now();
+        let _ = occlusion::cpu::occlusion(&bvh, &rays, (gb, &desc.curv), window);
+        rows.push((name, t.elapsed()));
+        if let Some(g) = &gpu_bvh {
+            let t = Instant::now();
+            let _ = engine.occlusion.run(&engine.gpu, (gpu_gb, curv), g, &rays, window);
+            engine.gpu.wait();
+            rows.push((gpu_name, t.elapsed()));
+        }
+    }
     rows
 }
 

@@ -92,6 +92,9 @@ class Frame:
     """(H, W, 4) sRGB8 RGBA, equal to the PNG the command line writes."""
     radiance: Optional[npt.NDArray[np.float32]]
     """(H, W, 4) linear radiance of a render (None for other verbs)."""
+    occlusion: Optional[npt.NDArray[np.float32]]
+    """(H, W) ambient occlusion of a render with occlusion on, premultiplied by coverage
+    like the radiance (None otherwise)."""
     channels: dict
     """The descriptor's (H, W) float32 channels by raw EXR name (curvature views)."""
     lines: list

@@ -25,6 +25,15 @@ pub fn radiance<'py>(
     PyArray1::from_vec(py, flat).reshape([h as usize, w as usize, 4])
 }
 
+/// One float per pixel as an (H, W) float32 array that owns the buffer.
+pub fn plane<'py>(
+    py: Python<'py>,
+    values: Vec<f32>,
+    (w, h): (u32, u32),
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    PyArray1::from_vec(py, values).reshape([h as usize, w as usize])
+}
+
 /// The descriptor's channels by their raw EXR names, each an (H, W) float32 array (an
 /// empty dict without a descriptor).
 pub fn descriptor<'py>(
@@ -93,6 +102,10 @@ pub struct Frame {
     /// Linear radiance (H, W, 4) float32 before tone mapping (renders), else None.
     #[pyo3(get)]
     pub radiance: Option<Py<PyArray3<f32>>>,
+    /// Ambient occlusion (H, W) float32, premultiplied by coverage like the radiance
+    /// (renders with `occlusion.mode` on), else None.
+    #[pyo3(get)]
+    pub occlusion: Option<Py<PyArray2<f32>>>,
     /// The descriptor's channels by raw EXR name (curvature views), else an empty dict.
     #[pyo3(get)]
     pub channels: Py<PyDict>,

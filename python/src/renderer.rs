@@ -279,7 +279,7 @@ impl Renderer {
     }
 
     /// Everything one call of `verb` ("render", "curvature" or "lines") makes, as a
-    /// `lightwarp.Frame`: picture, linear radiance (renders), descriptor channels
+    /// `lightwarp.Frame`: picture, linear radiance and occlusion (renders), descriptor channels
     /// (curvature views), lines and the SVG document.
     #[pyo3(signature = (input=None, verb="render", style=None, size=None, settings=None))]
     fn frame<'py>(
@@ -300,11 +300,13 @@ impl Renderer {
             let size = frame.picture.dimensions();
             let svg = py.detach(|| frame.svg(&job.view)).map_err(error)?;
             let radiance = frame.radiance.take().map(|r| outputs::radiance(py, r, size)).transpose()?;
+            let occlusion = frame.occlusion.take().map(|a| outputs::plane(py, a, size)).transpose()?;
             let channels = outputs::descriptor(py, frame.descriptor.take())?;
             Ok(Frame {
                 verb: frame.verb.name(),
                 picture: outputs::picture(py, picture)?.unbind(),
                 radiance: radiance.map(Bound::unbind),
+                occlusion: occlusion.map(Bound::unbind),
                 channels: channels.unbind(),
                 lines: outputs::lines(py, &frame.lines)?.unbind(),
                 svg,

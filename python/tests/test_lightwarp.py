@@ -157,6 +157,13 @@ def test_a_frame_holds_every_result(renderer):
     covered = f.picture[..., 3] > 0
     assert np.all(f.radiance[covered][:, :3] >= 0) and f.radiance[covered][:, :3].max() > 0.05
     assert f.lines and all(isinstance(l, lightwarp.Line) for l in f.lines)
+    assert f.occlusion is None
+    o = renderer.frame(BUNNY, size=SMALL, settings={"occlusion": {"mode": "warped", "samples": 8}})
+    assert o.occlusion.dtype == np.float32 and o.occlusion.shape == (120, 160)
+    coverage = o.radiance[..., 3]
+    assert np.all(o.occlusion <= coverage + 1e-6) and np.all(o.occlusion >= 0)
+    inside = coverage == 1
+    assert 0.5 < o.occlusion[inside].mean() < 1, "open convex parts and occluded folds"
     assert f.svg.startswith("<?xml") and "<svg" in f.svg and "<path" in f.svg and "data:image/png;base64," in f.svg
     c = renderer.frame(BUNNY, verb="curvature", size=SMALL)
     assert set(c.channels) == {"depth", "nx", "ny", "nz", "coverage", "ws", "wc", "ku", "kv", "ux", "uy", "H"}

@@ -25,7 +25,8 @@ pub struct Request {
     /// The model or normal image.
     pub input: Input,
     /// A quick frame while the user drags: half the size on each side, one sample a
-    /// pixel, no lines, no quantization (those run when the view rests).
+    /// pixel, no lines, no quantization, a quarter of the occlusion rays (those run when the
+    /// view rests).
     pub preview: bool,
     /// Write the frame's files here instead (as `render -o` does), at full quality.
     pub export: Option<PathBuf>,
@@ -45,6 +46,8 @@ impl Request {
             s.lines.enabled = LineKinds::NONE;
             s.stylize.quantize = false;
             s.curvature.hatch = Hatch::None;
+            // A quarter of the rays (at least 4 an output pixel): noisier, four times sooner.
+            s.occlusion.samples = (s.occlusion.samples / 4).max(4).min(s.occlusion.samples);
         }
         s
     }
@@ -140,7 +143,10 @@ pub fn run(engine: &Engine, request: &Request) -> Rendered {
         return Rendered { generation, preview, picture: Err("exported".into()), exported };
     }
     let on_device = |v: &pipeline::ViewSpec, s: &Settings| {
-        let plain = !s.stylize.quantize && !v.lines.draw && !s.shading.compare;
+        let plain = !s.stylize.quantize
+            && !v.lines.draw
+            && !s.shading.compare
+            && s.occlusion.mode == crate::occlusion::Occlusion::Off;
         request.resident && request.verb == Verb::Render && plain
     };
     let picture = view
