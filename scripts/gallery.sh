@@ -19,9 +19,12 @@ lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimu
 lw curvature --normals tests/data/normalmaps/check_normal_sphere.exr -o "$out/normals-sphere.png" --supersample 1 --background white
 lw curvature --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile.png" --supersample 1
 lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-render.png" --supersample 1 --env tests/data/courtyard_small.hdr --material glossy --compare
-for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch technical; do
+for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch technical occlusion; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done
+# Ambient occlusion (Figure 9, diffuse): plain | warped, as --compare lays them out.
+lw render tests/data/cow.obj --style occlusion --compare -o "$out/occlusion-cow.png" --size $size --azimuth 60 --elevation 10 --background white
+lw render tests/data/fandisk.obj --style occlusion --compare -o "$out/occlusion-fandisk.png" --size $size --azimuth 40 --elevation 25 --background white
 # Curvature quantities with their legends; hatching; directions with strokes over them.
 for q in mean gaussian max min shape-index curvedness directions; do
   lw curvature -o "$out/quantity-$q.png" --size 400x300 --quantity "$q" --legend --background white
