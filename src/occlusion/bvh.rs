@@ -1,6 +1,7 @@
 //! Rays against the mesh: a binary bounding volume hierarchy from obvhs (PLOC with
 //! reinsertion; ARCHITECTURE.md says why), built once per prepared mesh. The CPU traverses it
-//! with obvhs; the GPU traverses the same tree flattened for `occlusion.wgsl`.
+//! collapsed to four children a node (`occlusion/wide.rs`), or with obvhs itself; the GPU
+//! traverses the binary tree flattened for `occlusion.wgsl`.
 
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -18,10 +19,10 @@ pub const GPU_DEPTH: usize = 62;
 
 /// A triangle as the ray test reads it: a corner and the two edges from it.
 #[derive(Clone, Copy, Debug)]
-struct Edges {
-    v0: Vec3A,
-    e1: Vec3A,
-    e2: Vec3A,
+pub(super) struct Edges {
+    pub(super) v0: Vec3A,
+    pub(super) e1: Vec3A,
+    pub(super) e2: Vec3A,
 }
 
 impl Edges {
@@ -32,7 +33,7 @@ impl Edges {
     /// Möller–Trumbore from either side: whether the ray hits in (0, reach). The same
     /// arithmetic as `hits` in occlusion.wgsl.
     #[inline(always)]
-    fn hits(&self, o: Vec3A, d: Vec3A, reach: f32) -> bool {
+    pub(super) fn hits(&self, o: Vec3A, d: Vec3A, reach: f32) -> bool {
         let p = d.cross(self.e2);
         let det = self.e1.dot(p);
         if det.abs() < 1e-20 {
@@ -73,6 +74,7 @@ fn boxes(tris: &[Triangle], radius: f32) -> Vec<Aabb> {
 /// The triangles of a mesh in a BVH.
 pub struct Bvh {
     tree: Bvh2,
+    wide: super::wide::Wide,
     /// The triangles in the order of the tree's leaves.
     tris: Vec<Edges>,
     gpu: OnceLock<GpuLayout>,
@@ -110,8 +112,9 @@ impl Bvh {
                 build_bvh2(&boxes(&source, radius), BvhBuildParams::fast_build(), &mut Duration::default())
             }
         };
-        let tris = tree.primitive_indices.iter().map(|&i| Edges::new(&source[i as usize])).collect();
-        Bvh { tree, tris, gpu: OnceLock::new(), radius }
+        let tris: Vec<Edges> =
+            tree.primitive_indices.iter().map(|&i| Edges::new(&source[i as usize])).collect();
+        Bvh { wide: super::wide::Wide::new(&tree), tree, tris, gpu: OnceLock::new(), radius }
     }
 
     /// Whether the ray from `o` along unit `d` meets a triangle before `reach` (which may be
@@ -121,6 +124,11 @@ impl Bvh {
             return false;
         }
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
+        // The four-wide tree where its SSE test exists and its stack holds it (15–20 %
+        // faster, BENCHMARKS.md); else obvhs's own traversal of the binary tree.
+        if cfg!(target_arch = "x86_64") && self.wide.fits() {
+            return self.wide.occluded(&self.tris, o, d, reach);
+        }
         let ray = Ray::new(o, d, 0.0, reach);
         let hit = |_: &Ray, id: usize| if self.tris[id].hits(o, d, reach) { 0.0 } else { f32::INFINITY };
         !self.tree.ray_traverse_miss(ray, hit)
@@ -154,5 +162,57 @@ impl Bvh {
     /// Whether it holds no triangle.
     pub fn is_empty(&self) -> bool {
         self.tris.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_traversals_find_what_brute_force_finds() {
+        // A lumpy sphere and a floor in an axis-aligned plane touching it: rays from points
+        // just off both surfaces (as occlusion casts them), in every direction.
+        let mut mesh = crate::scene::procedural::sculpture(24);
+        let n = mesh.positions.len() as u32;
+        let s = 3.0;
+        mesh.positions.extend([
+            Vec3::new(-s, -1.0, -s),
+            Vec3::new(s, -1.0, -s),
+            Vec3::new(s, -1.0, s),
+            Vec3::new(-s, -1.0, s),
+        ]);
+        mesh.faces.extend([[n, n + 1, n + 2], [n, n + 2, n + 3]]);
+        let bvh = Bvh::build(&mesh.positions, &mesh.faces);
+        assert!(bvh.wide.fits());
+        let (mut hits, mut rays) = (0, 0);
+        for i in 0..4000u32 {
+            let u = super::super::sample(super::super::pixel_start(i, 7, 3), i);
+            let dir = super::super::cosine_dir(Vec3::new(0.3, 0.9, -0.3).normalize(), u);
+            let o = if i % 2 == 0 {
+                let t = mesh.faces[(i as usize * 7919) % (mesh.faces.len() - 2)];
+                let [a, b, c] = t.map(|k| mesh.positions[k as usize]);
+                (a + b + c) / 3.0 + (b - a).cross(c - a).normalize_or_zero() * 1e-4
+            } else {
+                Vec3::new(u.x * 4.0 - 2.0, -1.0 + 1e-5, u.y * 4.0 - 2.0)
+            };
+            for reach in [f32::INFINITY, 0.3] {
+                let (o3, d3) = (Vec3A::from(o), Vec3A::from(dir));
+                let brute = bvh.tris.iter().any(|t| t.hits(o3, d3, reach));
+                let wide = bvh.wide.occluded(&bvh.tris, o3, d3, reach);
+                let ray = Ray::new(o3, d3, 0.0, reach);
+                let narrow = !bvh.tree.ray_traverse_miss(ray, |_, id| {
+                    if bvh.tris[id].hits(o3, d3, reach) {
+                        0.0
+                    } else {
+                        f32::INFINITY
+                    }
+                });
+                assert_eq!((wide, narrow), (brute, brute), "ray {i} from {o} along {dir}, reach {reach}");
+                hits += brute as u32;
+                rays += 1;
+            }
+        }
+        assert!(hits > rays / 10 && hits < rays * 9 / 10, "{hits} of {rays} rays hit");
     }
 }

@@ -22,6 +22,7 @@
 pub mod bvh;
 pub mod cpu;
 pub mod gpu;
+mod wide;
 
 use crate::error::{Error, Result};
 use crate::scene::{Camera, Projection};
