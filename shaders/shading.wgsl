@@ -19,11 +19,12 @@ struct Shade {
     tan_half: f32,          // tan(fov_y / 2), perspective
     aspect: f32,
     occluded: u32,          // 1: the ao buffer holds each pixel's occlusion
-    _pad1: f32,
+    uniform_sky: u32,       // 1: a uniform sky of radiance sky.rgb, integrated in closed form
     _pad2: f32,
     frame: vec2<u32>,       // the whole frame's size (eye directions depend on it)
     origin: vec2<u32>,      // where this G-buffer starts in the frame (a tile's window)
     env_from_view: array<vec4<f32>, 3>, // columns of a 3x3 rotation
+    sky: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> S: Shade;
@@ -68,6 +69,11 @@ fn ashikhmin(rd: vec3<f32>, rs: vec3<f32>, n: vec3<f32>, t: vec3<f32>, l: vec3<f
         spec = fresnel * (sqrt((S.nu + 1.0) * (S.nv + 1.0)) / (8.0 * PI) * pow(max(nh, 0.0), exponent) / (hl * max(nl, ne)));
     }
     return (diffuse + spec) * nl;
+}
+
+// The diffuse lobe under a uniform sky of radiance one; mirrored from brdf.rs.
+fn diffuse_under_uniform_sky(rd: vec3<f32>, rs: vec3<f32>, ne: f32) -> vec3<f32> {
+    return rd * (vec3<f32>(1.0) - rs) * (1.0 - pow5(1.0 - max(ne, 0.0) * 0.5));
 }
 
 fn env_lookup(d_view: vec3<f32>) -> vec3<f32> {
@@ -115,10 +121,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let lam = vec2<f32>(lambda(S.alpha, k.x), lambda(S.alpha, k.y));
     var out = vec3<f32>(0.0);
     if (S.kind == 0u) {
-        let rd = base * S.diffuse * select(1.0, ao[i], S.occluded != 0u);
+        var rd = base * S.diffuse * select(1.0, ao[i], S.occluded != 0u);
         let rs = select(vec3<f32>(S.specular), base, S.metallic != 0u);
         let t = tangent(n, u);
-        for (var j = 0u; j < S.light_count; j++) {
+        var light_count = S.light_count;
+        // A uniform sky: the diffuse lobe in closed form, only the specular one through the lights.
+        if (S.uniform_sky != 0u) {
+            out = S.sky.rgb * diffuse_under_uniform_sky(rd, rs, dot(n, e));
+            rd = vec3<f32>(0.0);
+            light_count = select(0u, S.light_count, max(rs.x, max(rs.y, rs.z)) > 0.0);
+        }
+        for (var j = 0u; j < light_count; j++) {
             let lp = lights[2u * j].xyz;
             if (dot(n, lp) <= 0.0) {
                 continue;

@@ -177,6 +177,52 @@ fn gpu_shading_matches_the_cpu_twin() {
     }
 }
 
+#[test]
+fn a_uniform_sky_in_closed_form_is_eq_2_over_many_lights() {
+    let env = Environment::uniform();
+    let lights = env.median_cut(4096);
+    let camera = CameraSpec::default().frame(&[Vec3::splat(-1.0), Vec3::ONE], 64, 64).unwrap();
+    let e = Vec3::new(0.2, 0.1, 1.0).normalize();
+    for name in ["diffuse", "plastic"] {
+        let p = ShadeParams::new(0.0, Material::named(name).unwrap(), &camera, Mat3::IDENTITY);
+        let closed = ShadeParams { sky: env.constant(), ..p };
+        for n in [Vec3::Z, Vec3::new(0.5, 0.3, 0.8), Vec3::new(-0.9, 0.0, 0.45)] {
+            let (n, base) = (n.normalize(), Vec3::new(0.8, 0.5, 0.2));
+            let sum = shade::cpu::shade_brdf(&p, n, e, (base, 1.0), [0.0, 0.0, 1.0, 0.0], &lights);
+            let exact = shade::cpu::shade_brdf(&closed, n, e, (base, 1.0), [0.0, 0.0, 1.0, 0.0], &lights);
+            // The diffuse lobe in closed form; plastic's specular one from the same lights.
+            let err = ((sum - exact).abs() / exact.max(Vec3::splat(1e-3))).max_element();
+            assert!(err < 0.01, "{name} n {n}: lights {sum}, closed form {exact}");
+        }
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn gpu_shading_under_a_uniform_sky_matches_the_cpu_twin() {
+    let env = Environment::uniform();
+    let lights = env.median_cut(54);
+    for e in engines() {
+        let s = scene(e, &bumpy_sphere(), 96);
+        let genv = GpuEnv::upload(&e.gpu, &env, &lights);
+        assert_eq!(genv.sky, Some(Vec3::ONE));
+        for name in ["diffuse", "glossy"] {
+            let p = ShadeParams {
+                sky: genv.sky,
+                ..ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY)
+            };
+            let (g, c) =
+                (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, (&s.desc, None), &p, &lights));
+            let worst = g
+                .iter()
+                .zip(&c)
+                .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
+                .fold(0.0, f32::max);
+            assert!(worst < 1e-4, "{} {name}: GPU and CPU differ by {worst}", name_of(e));
+        }
+    }
+}
+
 fn name_of(e: &Engine) -> String {
     common::name(e)
 }

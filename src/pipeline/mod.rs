@@ -868,7 +868,9 @@ impl RenderJob {
         (alpha, gamma): (f32, f32),
     ) -> Result<wgpu::Buffer> {
         let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
-        let params = ShadeParams::new(alpha, self.material, camera, frame).in_window(window);
+        let params =
+            ShadeParams { sky: env.env.sky, ..ShadeParams::new(alpha, self.material, camera, frame) }
+                .in_window(window);
         let radiance = engine.shading.run(&engine.gpu, gb, buffers, &env.env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);

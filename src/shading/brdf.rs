@@ -74,6 +74,13 @@ impl Material {
     }
 }
 
+/// The diffuse lobe's radiance under a uniform sky of radiance one, for eye cosine `ne`:
+/// its integral over the hemisphere, rd (1 − rs)(1 − (1 − ne/2)⁵), exactly (the lobe's
+/// normalization 28/23π makes the light side's integral one). `shading.wgsl` mirrors it.
+pub fn diffuse_under_uniform_sky(rd: Vec3, rs: Vec3, ne: f32) -> Vec3 {
+    rd * (Vec3::ONE - rs) * (1.0 - (1.0 - ne.max(0.0) * 0.5).powi(5))
+}
+
 /// ρ(l, e) · (n·l) of Ashikhmin–Shirley for unit light `l`, eye `e`, normal `n`, tangent `t`
 /// (b = n × t). Zero below the horizon of either direction.
 pub fn ashikhmin(m: &Material, rd: Vec3, rs: Vec3, n: Vec3, t: Vec3, l: Vec3, e: Vec3) -> Vec3 {

@@ -30,10 +30,17 @@ pub fn shade_brdf(
 ) -> Vec3 {
     let (rd, rs) = p.material.reflectances(base);
     let rd = rd * ao;
+    // A uniform sky: the diffuse lobe in closed form, only the specular one through the lights.
+    let (mut out, rd) = match p.sky {
+        Some(sky) => (sky * brdf::diffuse_under_uniform_sky(rd, rs, n.dot(e)), Vec3::ZERO),
+        None => (Vec3::ZERO, rd),
+    };
+    if p.sky.is_some() && rs.max_element() <= 0.0 {
+        return out;
+    }
     let frame = Frame { u: Vec2::new(curv[2], curv[3]) };
     let lam = warping::lambdas(p.alpha, curv[0], curv[1]);
     let t = tangent(n, frame.u);
-    let mut out = Vec3::ZERO;
     for light in lights {
         if n.dot(light.dir) <= 0.0 {
             continue;

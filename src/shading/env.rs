@@ -164,6 +164,13 @@ impl Environment {
         Environment::from_fn(64, 32, |_| Vec3::ONE)
     }
 
+    /// The radiance of a map whose texels are all equal (a uniform sky), which the shading
+    /// integrates exactly instead of through lights.
+    pub fn constant(&self) -> Option<Vec3> {
+        let first = *self.texels.first()?;
+        self.texels.iter().all(|t| *t == first).then_some(first)
+    }
+
     /// Multiplies every texel by 2^ev.
     pub fn expose(&mut self, ev: f32) {
         let k = 2f32.powf(ev);

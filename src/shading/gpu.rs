@@ -15,6 +15,8 @@ use wgpu::util::DeviceExt;
 pub struct GpuEnv {
     view: wgpu::TextureView,
     lights: Vec<Light>,
+    /// The radiance of a uniform map ([`Environment::constant`]).
+    pub sky: Option<glam::Vec3>,
 }
 
 impl GpuEnv {
@@ -38,7 +40,7 @@ impl GpuEnv {
             wgpu::util::TextureDataOrder::LayerMajor,
             bytemuck::cast_slice(&texels),
         );
-        GpuEnv { view: tex.create_view(&Default::default()), lights: lights.to_vec() }
+        GpuEnv { view: tex.create_view(&Default::default()), lights: lights.to_vec(), sky: env.constant() }
     }
 
     /// The lights in view space as the shader reads them: (dir, 0), (power, 0) pairs.
@@ -73,17 +75,19 @@ struct Uniforms {
     tan_half: f32,
     aspect: f32,
     occluded: u32,
-    pad: [f32; 2],
+    uniform_sky: u32,
+    pad: f32,
     frame: [u32; 2],
     origin: [u32; 2],
     env_from_view: [[f32; 4]; 3],
+    sky: [f32; 4],
 }
 
 /// The pass's shader: the warp's functions, then Eq. 2.
 const SOURCE: &str =
     concat!(include_str!("../../shaders/warping.wgsl"), "\n", include_str!("../../shaders/shading.wgsl"));
 
-crate::mirrors_wgsl!(MIRROR, Uniforms, 128, "Shade", "shading.wgsl", SOURCE);
+crate::mirrors_wgsl!(MIRROR, Uniforms, 144, "Shade", "shading.wgsl", SOURCE);
 
 /// The compiled shading pipeline.
 pub struct ShadingPass {
@@ -151,10 +155,12 @@ impl ShadingPass {
             tan_half: p.tan_half,
             aspect: p.aspect,
             occluded: ao.is_some() as u32,
-            pad: [0.0; 2],
+            uniform_sky: p.sky.is_some() as u32,
+            pad: 0.0,
             frame: [p.frame.0, p.frame.1],
             origin: [p.origin.0, p.origin.1],
             env_from_view: cols.map(|c| [c[0], c[1], c[2], 0.0]),
+            sky: p.sky.unwrap_or_default().extend(0.0).to_array(),
         };
         let ubuf = compute::uniform_buffer(gpu, "lightwarp.shading.params", &u);
         let out = gpu.device.create_buffer(&wgpu::BufferDescriptor {

@@ -49,6 +49,12 @@ pub struct ShadeParams {
     pub frame: (u32, u32),
     /// Where the shaded G-buffer starts in the frame: (0, 0), or a tile's window.
     pub origin: (u32, u32),
+    /// The radiance of a uniform sky ([`Environment::constant`]): its diffuse lobe is then
+    /// integrated in closed form ([`brdf::diffuse_under_uniform_sky`]) instead of through
+    /// the lights, which keep the specular lobe. The warp changes nothing there (J keeps
+    /// each solid angle's light; the pre-sampled lights only approximate that, and at α = 0.4
+    /// 54 of them left a mottled pattern of the warp on a white diffuse model).
+    pub sky: Option<Vec3>,
 }
 
 impl ShadeParams {
@@ -68,6 +74,7 @@ impl ShadeParams {
             aspect: camera.width as f32 / camera.height as f32,
             frame: (camera.width, camera.height),
             origin: (0, 0),
+            sky: None,
         }
     }
 
