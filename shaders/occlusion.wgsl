@@ -12,12 +12,16 @@ struct Occlusion {
     seed: u32,
     alpha: f32,             // 0: plain
     offset: f32,            // off the surface along n, in pixels at the point's depth
-    reach: f32,             // occluders count up to here (may be infinite)
+    reach: f32,             // occluders count up to here (f32::MAX: any distance)
     ortho_height: f32,      // 0: perspective
     tan_half: f32,
     footprint: vec2<f32>,   // a pixel's world size at depth d: d * x + y
     world_from_view: array<vec4<f32>, 3>, // columns of a 3x3 rotation
     eye: vec4<f32>,
+    first_row: u32,         // the band of rows this dispatch traces starts here
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> O: Occlusion;
@@ -45,7 +49,7 @@ fn sample(start: vec2<u32>, i: u32) -> vec2<f32> {
 }
 
 fn cosine_dir(n: vec3<f32>, u: vec2<f32>) -> vec3<f32> {
-    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let sign = select(1.0, -1.0, (bitcast<u32>(n.z) >> 31u) != 0u); // copysign(1, n.z)
     let a = -1.0 / (sign + n.z);
     let b = n.x * n.y * a;
     let t = vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
@@ -100,9 +104,16 @@ fn hits(j: u32, o: vec3<f32>, d: vec3<f32>, reach: f32) -> bool {
     return t > 0.0 && t < reach;
 }
 
+// 1/d with components nearer zero than 1e-20 taken as ±1e-20 (bvh.rs's safe_recip): no
+// 0 * inf in the slab test.
+fn safe_recip(d: vec3<f32>) -> vec3<f32> {
+    let tiny = select(vec3<f32>(-1e-20), vec3<f32>(1e-20), d >= vec3<f32>(0.0));
+    return 1.0 / select(d, tiny, abs(d) < vec3<f32>(1e-20));
+}
+
 // Any hit along the ray within reach.
 fn occluded(o: vec3<f32>, d: vec3<f32>) -> bool {
-    let inv = 1.0 / d;
+    let inv = safe_recip(d);
     var stack: array<u32, STACK>;
     var top = 1u;
     stack[0] = 0u;
@@ -115,7 +126,7 @@ fn occluded(o: vec3<f32>, d: vec3<f32>) -> bool {
         let count = bitcast<u32>(nodes[2u * j].w);
         let index = bitcast<u32>(nodes[2u * j + 1u].w);
         if (count == 0u) {
-            // The tree's depth is bounded when it is built (bvh.rs), so two more fit.
+            // GpuBvh::upload refuses a tree deeper than the stack, so two more fit.
             stack[top] = index;
             stack[top + 1u] = index + 1u;
             top += 2u;
@@ -132,17 +143,18 @@ fn occluded(o: vec3<f32>, d: vec3<f32>) -> bool {
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= O.size.x || id.y >= O.size.y) {
+    let at = vec2<u32>(id.x, id.y + O.first_row);
+    if (at.x >= O.size.x || at.y >= O.size.y) {
         return;
     }
-    let i = id.y * O.size.x + id.x;
-    let g = bitcast<vec4<f32>>(textureLoad(gbuf, vec2<i32>(id.xy), 0));
+    let i = at.y * O.size.x + at.x;
+    let g = bitcast<vec4<f32>>(textureLoad(gbuf, vec2<i32>(at), 0));
     if (g.w <= 0.0) {
         ao[i] = 1.0;
         return;
     }
     let n = g.xyz;
-    let p = id.xy + O.origin;
+    let p = at + O.origin;
     let m = mat3x3<f32>(O.world_from_view[0].xyz, O.world_from_view[1].xyz, O.world_from_view[2].xyz);
     let offset = O.offset * (g.w * O.footprint.x + O.footprint.y) + 4.0 * 1.1920929e-7 * g.w;
     let o = O.eye.xyz + m * (view_point(p, g.w) + n * offset);

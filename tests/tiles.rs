@@ -91,11 +91,16 @@ fn every_preset_in_64_pixel_tiles_is_the_frame_in_one_piece() {
         // The other verbs, and the analysis on the device as well as its twin.
         let mut gpu = preset("glossy", Verb::Render);
         gpu.set("analysis.device", &toml::Value::String("gpu".into())).unwrap();
+        // Occlusion traced on the device (its pass takes the window's origin).
+        let mut gpu_rays = preset("occlusion", Verb::Render);
+        gpu_rays.set("analysis.device", &toml::Value::String("gpu".into())).unwrap();
+        gpu_rays.occlusion.samples = 4;
         let cases = [
             (Verb::Curvature, preset("curvature", Verb::Curvature)),
             (Verb::Curvature, preset("hatch", Verb::Curvature)),
             (Verb::Lines, preset("technical", Verb::Lines)),
             (Verb::Render, gpu),
+            (Verb::Render, gpu_rays),
         ];
         for (verb, s) in cases {
             let [whole, tiled] = whole_and_tiled(e, verb, &s, &fandisk, 64);

@@ -55,6 +55,14 @@ impl Edges {
     }
 }
 
+/// 1/d with components of d nearer zero than 1e-20 (±0 included) taken as ±1e-20, so that
+/// a slab test meets no 0 · ∞ (a NaN that SSE's min and max would turn into a missed box).
+/// `safe_recip` in occlusion.wgsl is the same.
+pub(super) fn safe_recip(d: Vec3A) -> Vec3A {
+    let tiny = |x: f32| if x.abs() < 1e-20 { 1e-20f32.copysign(x) } else { x };
+    Vec3A::new(tiny(d.x), tiny(d.y), tiny(d.z)).recip()
+}
+
 /// How much each triangle's box grows on every side, as a fraction of the bounding radius:
 /// a triangle in an axis-aligned plane (every CAD model has them) has a box of zero
 /// thickness, which a slab test meets only where its rounding allows.
@@ -105,7 +113,9 @@ impl Bvh {
                 Triangle { v0: p[0], v1: p[1], v2: p[2] }
             })
             .collect();
-        let radius = super::bounding_radius(positions);
+        // The points faces use (as the camera and the placement see the model).
+        let used: Vec<Vec3> = faces.iter().flatten().map(|&i| positions[i as usize]).collect();
+        let radius = super::bounding_radius(&used);
         let tree = match source.is_empty() {
             true => Bvh2::default(),
             false => {
@@ -214,5 +224,16 @@ mod tests {
             }
         }
         assert!(hits > rays / 10 && hits < rays * 9 / 10, "{hits} of {rays} rays hit");
+        // Directions with components of exactly ±0, from points off every axis plane.
+        for (o, d) in [
+            (Vec3::new(-0.3, 2.0, 0.2), Vec3::new(0.0, -1.0, 0.0)),
+            (Vec3::new(0.25, 2.0, -0.1), Vec3::new(-0.0, -1.0, -0.0)),
+            (Vec3::new(-2.5, -0.2, 0.05), Vec3::new(1.0, 0.0, -0.0)),
+        ] {
+            let (o, d) = (Vec3A::from(o), Vec3A::from(d.normalize()));
+            let brute = bvh.tris.iter().any(|t| t.hits(o, d, f32::INFINITY));
+            assert!(brute, "the test ray from {o} along {d} meets the model");
+            assert!(bvh.wide.occluded(&bvh.tris, o, d, f32::INFINITY), "missed from {o} along {d}");
+        }
     }
 }

@@ -63,13 +63,20 @@ struct Uniforms {
     footprint: [f32; 2],
     world_from_view: [[f32; 4]; 3],
     eye: [f32; 4],
+    first_row: u32,
+    pad: [u32; 3],
 }
 
 /// The pass's shader: the warp's functions, then the occlusion.
 const SOURCE: &str =
     concat!(include_str!("../../shaders/warping.wgsl"), "\n", include_str!("../../shaders/occlusion.wgsl"));
 
-crate::mirrors_wgsl!(MIRROR, Uniforms, 128, "Occlusion", "occlusion.wgsl", SOURCE);
+crate::mirrors_wgsl!(MIRROR, Uniforms, 144, "Occlusion", "occlusion.wgsl", SOURCE);
+
+/// Rays one submission traces at most: a window is cut into bands of rows (multiples of
+/// the workgroup) so that no dispatch runs for seconds (Windows resets a GPU whose work
+/// takes more than 2 s).
+const RAYS_PER_SUBMIT: u64 = 1 << 24;
 
 /// The compiled occlusion pipeline.
 pub struct OcclusionPass {
@@ -117,14 +124,16 @@ impl OcclusionPass {
             seed: rays.seed,
             alpha: rays.alpha,
             offset: super::OFFSET_PIXELS,
-            reach: rays.reach,
+            // WGSL may assume no infinities: the largest float stands for any distance.
+            reach: rays.reach.min(f32::MAX),
             ortho_height: rays.ortho_height,
             tan_half: rays.tan_half,
             footprint: [rays.footprint.0, rays.footprint.1],
             world_from_view: cols.map(|c| [c[0], c[1], c[2], 0.0]),
             eye: rays.eye.extend(1.0).to_array(),
+            first_row: 0,
+            pad: [0; 3],
         };
-        let ubuf = compute::uniform_buffer(gpu, "lightwarp.occlusion.params", &u);
         let out = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lightwarp.occlusion.ao"),
             size: (w as u64 * h as u64 * 4).max(4),
@@ -132,22 +141,29 @@ impl OcclusionPass {
             mapped_at_creation: false,
         });
         let gview = gb.texture.create_view(&Default::default());
-        let group = bind(
-            gpu,
-            &self.layout,
-            &[
-                ubuf.as_entire_binding(),
-                wgpu::BindingResource::TextureView(&gview),
-                curv.as_entire_binding(),
-                bvh.nodes.as_entire_binding(),
-                bvh.tris.as_entire_binding(),
-                out.as_entire_binding(),
-            ],
-        );
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
-        let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(h, compute::WORKGROUP));
-        compute::dispatch(&mut enc, "lightwarp.occlusion", (&self.pipeline, &group), groups, None);
-        gpu.queue.submit([enc.finish()]);
+        let per_row = (w as u64 * rays.rays as u64).max(1);
+        let band = ((RAYS_PER_SUBMIT / per_row) as u32 / compute::WORKGROUP).max(1) * compute::WORKGROUP;
+        for first_row in (0..h).step_by(band as usize) {
+            let ubuf =
+                compute::uniform_buffer(gpu, "lightwarp.occlusion.params", &Uniforms { first_row, ..u });
+            let group = bind(
+                gpu,
+                &self.layout,
+                &[
+                    ubuf.as_entire_binding(),
+                    wgpu::BindingResource::TextureView(&gview),
+                    curv.as_entire_binding(),
+                    bvh.nodes.as_entire_binding(),
+                    bvh.tris.as_entire_binding(),
+                    out.as_entire_binding(),
+                ],
+            );
+            let mut enc = gpu.device.create_command_encoder(&Default::default());
+            let rows = band.min(h - first_row);
+            let groups = (compute::groups(w, compute::WORKGROUP), compute::groups(rows, compute::WORKGROUP));
+            compute::dispatch(&mut enc, "lightwarp.occlusion", (&self.pipeline, &group), groups, None);
+            gpu.queue.submit([enc.finish()]);
+        }
         out
     }
 }

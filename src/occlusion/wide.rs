@@ -86,13 +86,12 @@ impl Wide {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::*;
-            let inv = d.recip();
+            let inv = super::bvh::safe_recip(d);
             // SAFETY: SSE and SSE2 are part of every x86-64 CPU; loads are of 16-byte
             // aligned arrays (Node4 is aligned to 16).
             unsafe {
                 let (ix, iy, iz) = (_mm_set1_ps(inv.x), _mm_set1_ps(inv.y), _mm_set1_ps(inv.z));
-                let (ox, oy, oz) =
-                    (_mm_set1_ps(o.x * inv.x), _mm_set1_ps(o.y * inv.y), _mm_set1_ps(o.z * inv.z));
+                let (ox, oy, oz) = (_mm_set1_ps(o.x), _mm_set1_ps(o.y), _mm_set1_ps(o.z));
                 let (zero, far) = (_mm_setzero_ps(), _mm_set1_ps(reach));
                 let (mut stack, mut top) = ([0u32; STACK], 1usize);
                 while top > 0 {
@@ -100,8 +99,8 @@ impl Wide {
                     let j = stack[top] as usize;
                     let n = &self.nodes[j];
                     let slab = |lo: &[f32; 4], hi: &[f32; 4], inv, oi| {
-                        let t0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(lo.as_ptr()), inv), oi);
-                        let t1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(hi.as_ptr()), inv), oi);
+                        let t0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(lo.as_ptr()), oi), inv);
+                        let t1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(hi.as_ptr()), oi), inv);
                         (_mm_min_ps(t0, t1), _mm_max_ps(t0, t1))
                     };
                     let (nx, fx) = slab(&n.lo[0], &n.hi[0], ix, ox);

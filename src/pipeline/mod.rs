@@ -1031,9 +1031,9 @@ pub fn resident_frame(
     let v = &job.view.sized()?;
     job.check()?;
     v.check_params(engine)?;
-    if job.quantize.is_some() || v.lines.draw || job.compare {
+    if job.quantize.is_some() || v.lines.draw || job.compare || job.occlusion.mode != Occlusion::Off {
         return Err(Error::Invalid(
-            "a frame kept on the device has no quantization, lines or comparison".into(),
+            "a frame kept on the device has no quantization, lines, comparison or occlusion".into(),
         ));
     }
     let env = job.environment(engine)?;
@@ -1051,9 +1051,6 @@ pub fn resident_frame(
     };
     timings.add("gbuffer", t);
     let curv = timings.time("analysis", || engine.analyse(&gb, &v.analysis, None))?.curv;
-    if job.occlusion.mode != Occlusion::Off {
-        return Err(Error::Invalid("a frame kept on the device has no ambient occlusion".into()));
-    }
     let on = (&gb, (&curv, None), &camera, whole);
     let radiance = timings.time("shading", || job.shade(engine, on, &env, (job.alpha, job.gamma)))?;
     let picture = timings.time("view", || {

@@ -50,10 +50,12 @@ pub struct ShadeParams {
     /// Where the shaded G-buffer starts in the frame: (0, 0), or a tile's window.
     pub origin: (u32, u32),
     /// The radiance of a uniform sky ([`Environment::constant`]): its diffuse lobe is then
-    /// integrated in closed form ([`brdf::diffuse_under_uniform_sky`]) instead of through
-    /// the lights, which keep the specular lobe. The warp changes nothing there (J keeps
-    /// each solid angle's light; the pre-sampled lights only approximate that, and at α = 0.4
-    /// 54 of them left a mottled pattern of the warp on a white diffuse model).
+    /// integrated in closed form ([`brdf::diffuse_under_uniform_sky`], the unwarped integral)
+    /// instead of through the lights, which keep the specular lobe. Under a uniform sky the
+    /// warp only drops the light whose W⁻¹ falls below the horizon (J keeps each solid
+    /// angle's light); `--ao warped` carries exactly that term, with visibility. The 54
+    /// pre-sampled lights approximated it badly: at α = 0.4 they left a mottled pattern of
+    /// the warp on a white diffuse model.
     pub sky: Option<Vec3>,
 }
 
