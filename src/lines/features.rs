@@ -148,31 +148,42 @@ pub(crate) fn segments(
 
 /// Per pixel: surface farther than `margin` from an outline, crease or the frame's border.
 fn interior_mask(gb: &GBuffer, desc: &Descriptor, margin: f32) -> Vec<bool> {
+    use rayon::prelude::*;
     let (w, h) = (gb.width as usize, gb.height as usize);
-    let edge: Vec<bool> =
-        (0..w * h).map(|j| !gb.covered(j) || desc.ws(j) > 0.01 || desc.wc(j) > 0.5).collect();
-    // Box dilation, rows then columns, by running counts.
-    let dilate = |m: &[bool], vertical: bool| -> Vec<bool> {
-        let (len, lines) = if vertical { (h, w) } else { (w, h) };
-        let at = |line: usize, k: usize| if vertical { k * w + line } else { line * w + k };
-        let mut out = vec![true; m.len()];
-        let r = margin.max(4.0).round() as usize;
-        for line in 0..lines {
-            let mut count = (0..r.min(len)).filter(|&k| m[at(line, k)]).count();
-            for k in 0..len {
-                if k + r < len && m[at(line, k + r)] {
-                    count += 1;
-                }
-                if k > r && m[at(line, k - r - 1)] {
-                    count -= 1;
-                }
-                // The frame's border counts as an edge too.
-                out[at(line, k)] = count > 0 || k < r || k + r >= len;
+    let r = margin.max(4.0).round() as usize;
+    let edge: Vec<u32> =
+        (0..w * h).map(|j| (!gb.covered(j) || desc.ws(j) > 0.01 || desc.wc(j) > 0.5) as u32).collect();
+    // Box dilation by running counts (the frame's border counts as an edge too): along each
+    // row, rows in parallel; then down the columns, a row at a time with a count a column.
+    let mut across = vec![0u32; w * h];
+    across.par_chunks_mut(w).zip(edge.par_chunks(w)).for_each(|(out, row)| {
+        let mut count: u32 = row[..r.min(w)].iter().sum();
+        for k in 0..w {
+            if k + r < w {
+                count += row[k + r];
             }
+            if k > r {
+                count -= row[k - r - 1];
+            }
+            out[k] = (count > 0 || k < r || k + r >= w) as u32;
         }
-        out
-    };
-    dilate(&dilate(&edge, false), true).into_iter().map(|near| !near).collect()
+    });
+    let mut count = vec![0u32; w];
+    for row in across.chunks(w).take(r.min(h)) {
+        count.iter_mut().zip(row).for_each(|(c, v)| *c += v);
+    }
+    let mut interior = vec![false; w * h];
+    for k in 0..h {
+        if k + r < h {
+            count.iter_mut().zip(&across[(k + r) * w..][..w]).for_each(|(c, v)| *c += v);
+        }
+        if k > r {
+            count.iter_mut().zip(&across[(k - r - 1) * w..][..w]).for_each(|(c, v)| *c -= v);
+        }
+        let border = k < r || k + r >= h;
+        interior[k * w..][..w].iter_mut().zip(&count).for_each(|(o, c)| *o = !border && *c == 0);
+    }
+    interior
 }
 
 /// Central differences of `v` at pixel `i` (x right, y down), per pixel.
@@ -228,10 +239,19 @@ fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool], height: 
         if (mean + diff) * h * h < p.suggestive_threshold {
             return (0.0, Vec2::ZERO, None);
         }
-        let d = Vec2::from_angle(0.5 * (2.0 * xy).atan2(xx - yy));
+        let d = half_angle(Vec2::new(xx - yy, 2.0 * xy));
         (gradient(&nz, w, i).dot(d), d, Some(LineKind::Suggestive))
     };
     Field { px: (0..nz.len()).into_par_iter().map(texel).collect(), maxima: false }
+}
+
+/// The unit vector at half the angle of `doubled` (x ≥ 0, as `from_angle(atan2 / 2)` gives),
+/// without trigonometry: (a + r, b) halves the angle of (a, b) of length r; near the
+/// negative x axis (|b|, ±(r − a)) does, without cancellation.
+fn half_angle(doubled: Vec2) -> Vec2 {
+    let (a, b, r) = (doubled.x, doubled.y, doubled.length());
+    let v = if a >= 0.0 { Vec2::new(a + r, b) } else { Vec2::new(b.abs(), (r - a).copysign(b)) };
+    v.try_normalize().unwrap_or(Vec2::X)
 }
 
 /// Where `g` crosses zero between pixels `a` and `b` (`step` from a to b), as the fraction
@@ -307,7 +327,7 @@ fn cell_segments(f: &Field, gb: &GBuffer, (window, core, frame_w): (Rect, Rect, 
         }
         // The cell's four sides: top, bottom, left, right.
         let sides = [side(i, false), side(i + w, false), side(i, true), side(i + 1, true)];
-        for (j, (a, b)) in cell_pairs(&sides, &at).into_iter().enumerate() {
+        for (j, &(a, b)) in cell_pairs(&sides, &at).iter().enumerate() {
             out.list.push((4 * frame_index(i) + j as u64, at[&a].1, a, b));
             for s in [a, b] {
                 out.at.insert(s, at[&s]);
@@ -319,24 +339,46 @@ fn cell_segments(f: &Field, gb: &GBuffer, (window, core, frame_w): (Rect, Rect, 
 
 /// The crossings of one cell joined in pairs of one kind: two join; four (a saddle) join as
 /// the two shortest pairs.
-fn cell_pairs(sides: &[u32; 4], at: &HashMap<u32, (Vec2, LineKind)>) -> Vec<(u32, u32)> {
-    let get = |s: u32| at.get(&s).copied();
-    let found: Vec<u32> = sides.iter().copied().filter(|s| get(*s).is_some()).collect();
-    let kind = |s: u32| get(s).map(|c| c.1);
-    let point = |s: u32| get(s).map_or(Vec2::ZERO, |c| c.0);
-    let same = |a: u32, b: u32| kind(a) == kind(b);
-    match found.as_slice() {
-        [a, b] if same(*a, *b) => vec![(*a, *b)],
-        [a, b, c, d] => {
-            let len = |(p, q): (u32, u32)| point(p).distance(point(q));
-            let options = [((*a, *b), (*c, *d)), ((*a, *c), (*b, *d)), ((*a, *d), (*b, *c))];
-            options
+fn cell_pairs(sides: &[u32; 4], at: &HashMap<u32, (Vec2, LineKind)>) -> smallvec::SmallVec<[(u32, u32); 2]> {
+    let mut found = smallvec::SmallVec::<[(u32, Vec2, LineKind); 4]>::new();
+    for &s in sides {
+        if let Some(&(p, k)) = at.get(&s) {
+            found.push((s, p, k));
+        }
+    }
+    let same = |a: usize, b: usize| found[a].2 == found[b].2;
+    let pair = |a: usize, b: usize| (found[a].0, found[b].0);
+    match found.len() {
+        2 if same(0, 1) => smallvec::smallvec![pair(0, 1)],
+        4 => {
+            let len = |a: usize, b: usize| found[a].1.distance(found[b].1);
+            [((0, 1), (2, 3)), ((0, 2), (1, 3)), ((0, 3), (1, 2))]
                 .into_iter()
-                .filter(|(p, q)| same(p.0, p.1) && same(q.0, q.1))
-                .min_by(|x, y| (len(x.0) + len(x.1)).total_cmp(&(len(y.0) + len(y.1))))
-                .map(|(p, q)| vec![p, q])
+                .filter(|&(p, q)| same(p.0, p.1) && same(q.0, q.1))
+                .min_by(|&(p, q), &(x, y)| {
+                    (len(p.0, p.1) + len(q.0, q.1)).total_cmp(&(len(x.0, x.1) + len(y.0, y.1)))
+                })
+                .map(|(p, q)| smallvec::smallvec![pair(p.0, p.1), pair(q.0, q.1)])
                 .unwrap_or_default()
         }
-        _ => vec![],
+        _ => smallvec::SmallVec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_angle_is_the_trigonometric_one() {
+        for k in -1000..=1000 {
+            let theta = k as f32 / 1000.0 * std::f32::consts::PI;
+            for r in [1e-6f32, 0.3, 40.0] {
+                let got = half_angle(Vec2::from_angle(theta) * r);
+                let want = Vec2::from_angle(0.5 * (theta.sin() * r).atan2(theta.cos() * r));
+                assert!((got - want).length() < 1e-5, "θ {theta}, r {r}: {got} against {want}");
+            }
+        }
+        assert_eq!(half_angle(Vec2::ZERO), Vec2::X);
     }
 }
