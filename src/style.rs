@@ -177,10 +177,13 @@ pub fn parse(text: &str, source: &Path, name: &str) -> Result<Preset> {
     for (k, v) in &doc {
         match (k.as_str(), v) {
             ("description", toml::Value::String(s)) => preset.description = s.clone(),
-            ("verb", toml::Value::String(s)) if verbs.contains(&s.as_str()) => {
-                preset.verb = Verb::named(s).expect("listed")
+            ("verb", v) => {
+                preset.verb = v
+                    .as_str()
+                    .and_then(Verb::named)
+                    .filter(|verb| Verb::PRESET_VERBS.contains(verb))
+                    .ok_or_else(|| err("", k, format!("verb must be one of {}", verbs.join(", "))))?
             }
-            ("verb", _) => return Err(err("", k, format!("verb must be one of {}", verbs.join(", ")))),
             (_, toml::Value::Table(t)) => {
                 for (key, value) in t {
                     let name = format!("{k}.{key}");

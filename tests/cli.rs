@@ -3,24 +3,11 @@
 
 mod common;
 
-use common::{data_arg, error_line, lightwarp};
+use common::{data_arg, error_line, lightwarp, read_exr};
 
 use image::GenericImageView;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The channels of a lightwarp EXR by name, and its size.
-fn read_exr(path: &Path) -> (std::collections::HashMap<String, Vec<f32>>, (usize, usize)) {
-    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
-    let layer = &image.layer_data[0];
-    let channels = layer
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
-        .collect();
-    (channels, (layer.size.0, layer.size.1))
-}
 
 fn files_in(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect()

@@ -49,6 +49,17 @@ fn cases() -> Vec<(String, Vec<String>)> {
     out
 }
 
+/// Whether a case's preset casts occlusion rays (its picture is a Monte Carlo estimate).
+fn casts_rays(name: &str) -> bool {
+    let Some(preset) = name.strip_prefix("render-").and_then(|style| lightwarp::style::load(style).ok())
+    else {
+        return false;
+    };
+    let mut s = lightwarp::Settings::default();
+    preset.apply(&mut s, lightwarp::Verb::Render).is_ok()
+        && s.occlusion.mode != lightwarp::occlusion::Occlusion::Off
+}
+
 fn golden(name: &str, backend: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/golden/{name}-{backend}.png"))
 }
@@ -81,7 +92,7 @@ fn every_verb_and_preset_renders_as_recorded() {
             let diffs: Vec<u8> =
                 got.as_raw().iter().zip(want.as_raw()).map(|(a, b)| a.abs_diff(*b)).collect();
             let diff = diffs.iter().copied().max().unwrap_or(0);
-            if name == "render-occlusion" {
+            if casts_rays(&name) {
                 // Rays: a normal one bit off on another host can turn a grazing ray, one of
                 // the 8 of a sample (1/32 of the pixel: 8 levels at most per ray).
                 let far = diffs.iter().filter(|d| **d > 1).count();

@@ -248,6 +248,45 @@ fn a_seed_gives_the_same_occlusion_and_another_seed_other_noise() {
     assert!((mean(&a) - mean(&c)).abs() < 0.01, "two seeds disagree on the mean");
 }
 
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_render_exr_carries_the_occlusion_as_a_channel() {
+    let dir = tempfile::tempdir().unwrap();
+    let exr = dir.path().join("ao.exr");
+    for ao in ["off", "plain"] {
+        let out = common::lightwarp(&[
+            "render",
+            "--size",
+            "48x36",
+            "--ao",
+            ao,
+            "--ao-samples",
+            "8",
+            "-o",
+            exr.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let (channels, size) = common::read_exr(&exr);
+        assert_eq!(size, (48, 36));
+        let Some(values) = channels.get("ao") else {
+            assert_eq!(ao, "off", "--ao plain wrote no ao channel");
+            continue;
+        };
+        assert_eq!(ao, "plain", "--ao off wrote an ao channel");
+        // Premultiplied like the radiance: within [0, A], open convex parts near A.
+        let alpha = &channels["A"];
+        assert!(values.iter().zip(alpha).all(|(o, a)| *o >= 0.0 && *o <= a + 1e-6));
+        let inside: Vec<f32> =
+            values.iter().zip(alpha).filter(|(_, a)| **a == 1.0).map(|(o, _)| *o).collect();
+        let mean = inside.iter().sum::<f32>() / inside.len() as f32;
+        assert!(
+            inside.len() > 200 && mean > 0.5 && mean < 1.0,
+            "mean occlusion {mean} over {} pixels",
+            inside.len()
+        );
+    }
+}
+
 #[test]
 fn occlusion_of_a_normal_image_is_refused_by_name() {
     let out = tempfile::tempdir().unwrap();

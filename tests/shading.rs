@@ -153,26 +153,38 @@ fn gpu_shade(e: &Engine, s: &Scene, env: &GpuEnv, p: &ShadeParams, gamma: f32) -
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn gpu_shading_matches_the_cpu_twin() {
-    let env = Environment::studio();
-    let lights = env.median_cut(54);
-    for e in engines() {
-        let s = scene(e, &bumpy_sphere(), 96);
-        let genv = GpuEnv::upload(&e.gpu, &env, &lights);
-        for name in ["diffuse", "plastic", "brushed"] {
-            let p = ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY);
-            let (g, c) =
-                (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, (&s.desc, None), &p, &lights));
-            let peak = c.iter().map(|v| v[0].max(v[1]).max(v[2])).fold(0.0, f32::max);
-            let worst = g
-                .iter()
-                .zip(&c)
-                .map(|(a, b)| (0..4).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
-                .fold(0.0, f32::max);
-            assert!(
-                worst < 2e-3 * peak.max(1.0),
-                "{} {name}: GPU and CPU differ by {worst} (peak {peak})",
-                name_of(e)
-            );
+    // The studio through its lights; a uniform sky in closed form (its lights keep only the
+    // specular lobe), where the two agree within 1e-4.
+    let cases = [
+        (Environment::studio(), ["diffuse", "plastic", "brushed"].as_slice()),
+        (Environment::uniform(), ["diffuse", "glossy"].as_slice()),
+    ];
+    for (env, names) in cases {
+        let lights = env.median_cut(54);
+        for e in engines() {
+            let s = scene(e, &bumpy_sphere(), 96);
+            let genv = GpuEnv::upload(&e.gpu, &env, &lights);
+            assert_eq!(genv.sky, env.constant());
+            for name in names {
+                let p = ShadeParams {
+                    sky: genv.sky,
+                    ..ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY)
+                };
+                let (g, c) =
+                    (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, (&s.desc, None), &p, &lights));
+                let peak = c.iter().map(|v| v[0].max(v[1]).max(v[2])).fold(0.0, f32::max);
+                let worst = g
+                    .iter()
+                    .zip(&c)
+                    .map(|(a, b)| (0..4).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
+                    .fold(0.0, f32::max);
+                let tolerance = if genv.sky.is_some() { 1e-4 } else { 2e-3 * peak.max(1.0) };
+                assert!(
+                    worst < tolerance,
+                    "{} {name}: GPU and CPU differ by {worst} (peak {peak})",
+                    name_of(e)
+                );
+            }
         }
     }
 }
@@ -193,32 +205,6 @@ fn a_uniform_sky_in_closed_form_is_eq_2_over_many_lights() {
             // The diffuse lobe in closed form; plastic's specular one from the same lights.
             let err = ((sum - exact).abs() / exact.max(Vec3::splat(1e-3))).max_element();
             assert!(err < 0.01, "{name} n {n}: lights {sum}, closed form {exact}");
-        }
-    }
-}
-
-#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
-#[test]
-fn gpu_shading_under_a_uniform_sky_matches_the_cpu_twin() {
-    let env = Environment::uniform();
-    let lights = env.median_cut(54);
-    for e in engines() {
-        let s = scene(e, &bumpy_sphere(), 96);
-        let genv = GpuEnv::upload(&e.gpu, &env, &lights);
-        assert_eq!(genv.sky, Some(Vec3::ONE));
-        for name in ["diffuse", "glossy"] {
-            let p = ShadeParams {
-                sky: genv.sky,
-                ..ShadeParams::new(0.8, Material::named(name).unwrap(), &s.camera, Mat3::IDENTITY)
-            };
-            let (g, c) =
-                (gpu_shade(e, &s, &genv, &p, 0.0), shade::cpu::cpu(&s.gb, (&s.desc, None), &p, &lights));
-            let worst = g
-                .iter()
-                .zip(&c)
-                .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
-                .fold(0.0, f32::max);
-            assert!(worst < 1e-4, "{} {name}: GPU and CPU differ by {worst}", name_of(e));
         }
     }
 }

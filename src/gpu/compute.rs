@@ -129,6 +129,16 @@ pub fn uniform_buffer<T: bytemuck::Pod>(gpu: &Gpu, label: &str, value: &T) -> wg
     })
 }
 
+/// A read-only storage buffer holding `data`.
+pub fn storage_buffer<T: bytemuck::Pod>(gpu: &Gpu, label: &str, data: &[T]) -> wgpu::Buffer {
+    use wgpu::util::DeviceExt;
+    gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(data),
+        usage: wgpu::BufferUsages::STORAGE,
+    })
+}
+
 /// Records one compute pass: `pipeline` with `group` at slot 0 over `groups` (x, y)
 /// workgroups, timestamped when `timestamps` is given.
 pub fn dispatch(

@@ -9,7 +9,6 @@ use crate::gpu::compute::{self, bind, storage, texture, uniform};
 use crate::gpu::Gpu;
 use crate::tiles::Rect;
 use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
 
 /// A mesh's BVH on the device.
 pub struct GpuBvh {
@@ -32,16 +31,9 @@ impl GpuBvh {
                 limit >> 20
             )));
         }
-        let buffer = |label, data: &[[f32; 4]]| {
-            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::cast_slice(data),
-                usage: wgpu::BufferUsages::STORAGE,
-            })
-        };
         Ok(GpuBvh {
-            nodes: buffer("lightwarp.occlusion.nodes", &layout.nodes),
-            tris: buffer("lightwarp.occlusion.tris", &layout.tris),
+            nodes: compute::storage_buffer(gpu, "lightwarp.occlusion.nodes", &layout.nodes),
+            tris: compute::storage_buffer(gpu, "lightwarp.occlusion.tris", &layout.tris),
         })
     }
 }

@@ -25,7 +25,6 @@ use glam::Vec3;
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use wgpu::util::DeviceExt;
 
 /// Host bytes per output pixel of a curvature view's raw channels, held whole until the EXR
 /// is written: the G-buffer (32) and descriptor (40) at the output size, their twelve float
@@ -904,12 +903,17 @@ impl RenderJob {
             }
         }
         let values = occlusion::cpu::occlusion(prepared.bvh(), &rays, (&a.gb, &a.desc.curv), a.window);
-        let buffer = engine.gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.occlusion.ao"),
-            contents: bytemuck::cast_slice(&values),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let buffer = crate::gpu::compute::storage_buffer(&engine.gpu, "lightwarp.occlusion.ao", &values);
         Ok(Some(Occluded { buffer, values: Some(values) }))
+    }
+
+    /// Whether a frame of this job can stay on the device ([`resident_frame`]): quantization,
+    /// lines, the comparison and occlusion need the picture or the rays on the host.
+    pub fn stays_on_device(&self) -> bool {
+        self.quantize.is_none()
+            && !self.view.lines.draw
+            && !self.compare
+            && self.occlusion.mode == Occlusion::Off
     }
 
     /// Checks the job's numbers and that its occlusion has a mesh to trace (before any
@@ -1031,7 +1035,7 @@ pub fn resident_frame(
     let v = &job.view.sized()?;
     job.check()?;
     v.check_params(engine)?;
-    if job.quantize.is_some() || v.lines.draw || job.compare || job.occlusion.mode != Occlusion::Off {
+    if !job.stays_on_device() {
         return Err(Error::Invalid(
             "a frame kept on the device has no quantization, lines, comparison or occlusion".into(),
         ));

@@ -51,11 +51,7 @@ impl GpuEnv {
             data.push(l.power.extend(0.0).to_array());
         }
         data.resize(data.len().max(2), [0.0; 4]);
-        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lightwarp.shading.lights"),
-            contents: bytemuck::cast_slice(&data),
-            usage: wgpu::BufferUsages::STORAGE,
-        })
+        compute::storage_buffer(gpu, "lightwarp.shading.lights", &data)
     }
 }
 
@@ -170,14 +166,15 @@ impl ShadingPass {
             mapped_at_creation: false,
         });
         let lights = env.light_buffer(gpu, p);
-        let open = ao.is_none().then(|| {
-            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("lightwarp.shading.no-ao"),
-                contents: &[0; 4],
-                usage: wgpu::BufferUsages::STORAGE,
-            })
-        });
-        let ao = ao.or(open.as_ref()).expect("one of the two");
+        // Without occlusion the shader reads no value: a 4-byte stand-in fills the binding.
+        let open;
+        let ao = match ao {
+            Some(buffer) => buffer,
+            None => {
+                open = compute::storage_buffer(gpu, "lightwarp.shading.no-ao", &[0f32]);
+                &open
+            }
+        };
         let gview = gb.texture.create_view(&Default::default());
         let aview = gb.albedo.create_view(&Default::default());
         let group = bind(

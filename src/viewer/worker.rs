@@ -142,18 +142,14 @@ pub fn run(engine: &Engine, request: &Request) -> Rendered {
         let exported = Some(written.map(|_| path.clone()).map_err(|e| e.to_string()));
         return Rendered { generation, preview, picture: Err("exported".into()), exported };
     }
-    let on_device = |v: &pipeline::ViewSpec, s: &Settings| {
-        let plain = !s.stylize.quantize
-            && !v.lines.draw
-            && !s.shading.compare
-            && s.occlusion.mode == crate::occlusion::Occlusion::Off;
-        request.resident && request.verb == Verb::Render && plain
-    };
     let picture = view
         .and_then(|v| {
-            if on_device(&v, &settings) {
-                let (texture, timings) = pipeline::resident_frame(engine, &settings.render_job(v)?, true)?;
-                return Ok((Picture::Device(texture), timings));
+            if request.resident && request.verb == Verb::Render {
+                let job = settings.render_job(v.clone())?;
+                if job.stays_on_device() {
+                    let (texture, timings) = pipeline::resident_frame(engine, &job, true)?;
+                    return Ok((Picture::Device(texture), timings));
+                }
             }
             let frame = pipeline::frame(engine, request.verb, &settings, &v, Extras::default())?;
             Ok((Picture::Host(frame.finished(&v)), frame.timings))

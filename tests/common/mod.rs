@@ -22,6 +22,19 @@ pub fn hard(name: &str) -> PathBuf {
     data("hard").join(name)
 }
 
+/// The channels of a lightwarp EXR by name, and its size.
+pub fn read_exr(path: &std::path::Path) -> (std::collections::HashMap<String, Vec<f32>>, (usize, usize)) {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let layer = &image.layer_data[0];
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    (channels, (layer.size.0, layer.size.1))
+}
+
 /// Runs the `lightwarp` binary with `args`.
 pub fn lightwarp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lightwarp")).args(args).output().expect("run lightwarp")

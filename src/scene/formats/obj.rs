@@ -10,10 +10,9 @@ use std::path::Path;
 
 /// Parses OBJ text; `path` only names the source in errors (and locates MTL files).
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
-    if std::str::from_utf8(bytes).is_err() {
+    let Ok(text) = std::str::from_utf8(bytes) else {
         return Err(Error::input(path, "not a text OBJ file (invalid UTF-8)"));
-    }
-    let text = std::str::from_utf8(bytes).expect("checked above");
+    };
     check_face_indices(text)
         .map_err(|(line, e)| Error::input(path, format!("malformed OBJ at line {line}: {e}")))?;
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
