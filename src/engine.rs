@@ -47,7 +47,12 @@ pub struct Engine {
     mesh_cache: LastMade<PreparedMesh>,
     /// The last environment prepared (loaded, exposed, median-cut, uploaded: 12–35 ms).
     env_cache: LastMade<PreparedEnv>,
+    /// Who hears how far long stages (path tracing) have come.
+    progress: std::sync::Mutex<Option<Progress>>,
 }
+
+/// A listener for long stages: the stage's name, work done and work in all (the same unit).
+pub type Progress = Arc<dyn Fn(&str, u64, u64) + Send + Sync>;
 
 /// An environment ready to shade with, and the warnings its loading gave.
 pub struct PreparedEnv {
@@ -55,6 +60,8 @@ pub struct PreparedEnv {
     pub env: crate::shading::GpuEnv,
     /// Warnings for the user (clamped texels).
     pub warnings: Vec<String>,
+    /// The map on the host, kept for jobs that trace paths (their escaping rays look it up).
+    pub map: Option<crate::shading::Environment>,
 }
 
 /// The value made last and its key: made again only when the key changes.
@@ -89,17 +96,29 @@ pub struct PreparedMesh {
     /// The mesh it came from when that was in memory: held, so that its address (the cache
     /// key) cannot name another mesh while this one is cached.
     pub source: Option<Arc<crate::scene::Mesh>>,
-    /// The uploaded triangles (moved, subdivided), for the rays of ambient occlusion.
-    pub surface: (Vec<glam::Vec3>, Vec<[u32; 3]>),
+    /// The uploaded mesh (moved, subdivided), for rays: ambient occlusion and paths.
+    pub surface: crate::scene::Mesh,
+    /// How its normals and colours were made for the upload (the paths' hits repeat it).
+    look: (crate::scene::NormalMode, Option<glam::Vec3>),
     bvh: OnceLock<Bvh>,
+    shading: OnceLock<SurfaceShading>,
     gpu_bvh: OnceLock<Result<GpuBvh>>,
 }
 
+/// What the G-buffer shades a mesh with, per face corner (`3 * faces.len()` each).
+pub struct SurfaceShading {
+    /// Unit shading normals (world space).
+    pub normals: Vec<glam::Vec3>,
+    /// Linear base colours.
+    pub colors: Vec<glam::Vec3>,
+}
+
 impl PreparedMesh {
-    /// A prepared mesh of the moved, subdivided `mesh`, uploaded as `gpu`.
+    /// A prepared mesh of the moved, subdivided `mesh`, uploaded as `gpu` with normals and
+    /// colour `look`.
     pub fn new(
         mesh: crate::scene::Mesh,
-        gpu: GpuMesh,
+        (gpu, look): (GpuMesh, (crate::scene::NormalMode, Option<glam::Vec3>)),
         placement: crate::scene::Placement,
         source: Option<Arc<crate::scene::Mesh>>,
     ) -> PreparedMesh {
@@ -108,8 +127,10 @@ impl PreparedMesh {
             mesh: gpu,
             placement,
             source,
-            surface: (mesh.positions, mesh.faces),
+            surface: mesh,
+            look,
             bvh: OnceLock::new(),
+            shading: OnceLock::new(),
             gpu_bvh: OnceLock::new(),
         }
     }
@@ -118,9 +139,18 @@ impl PreparedMesh {
     pub fn bvh(&self) -> &Bvh {
         self.bvh.get_or_init(|| {
             let t = std::time::Instant::now();
-            let bvh = Bvh::build(&self.surface.0, &self.surface.1);
+            let bvh = Bvh::build(&self.surface.positions, &self.surface.faces);
             log::info!("bvh of {} triangles: {:.1} ms", bvh.len(), t.elapsed().as_secs_f64() * 1e3);
             bvh
+        })
+    }
+
+    /// The normals and base colours at the surface's corners, as the G-buffer has them,
+    /// made on first use (what a path sees where it meets the mesh).
+    pub fn shading(&self) -> &SurfaceShading {
+        self.shading.get_or_init(|| SurfaceShading {
+            normals: crate::scene::normals::corner_normals(&self.surface, self.look.0),
+            colors: crate::gbuffer::corner_colors(&self.surface, self.look.1),
         })
     }
 
@@ -156,7 +186,18 @@ impl Engine {
             occlusion,
             mesh_cache: LastMade::new(),
             env_cache: LastMade::new(),
+            progress: std::sync::Mutex::new(None),
         }
+    }
+
+    /// Sets (or, with `None`, removes) the listener of long stages' progress.
+    pub fn set_progress(&self, listener: Option<Progress>) {
+        *self.progress.lock().unwrap_or_else(|e| e.into_inner()) = listener;
+    }
+
+    /// The listener of long stages' progress, if any.
+    pub fn progress(&self) -> Option<Progress> {
+        self.progress.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     /// Checks an image size against the device's limits and lightwarp's memory budget.

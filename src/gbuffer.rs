@@ -188,26 +188,27 @@ pub struct GpuMesh {
     count: u32,
 }
 
+/// The base colour of each face corner (`3 * faces.len()`): `color` when given, else the
+/// mesh's own (vertex colours or MTL Kd), else [`DEFAULT_ALBEDO`].
+pub fn corner_colors(mesh: &Mesh, color: Option<glam::Vec3>) -> Vec<glam::Vec3> {
+    let fallback = color.unwrap_or(glam::Vec3::from(DEFAULT_ALBEDO));
+    match (&mesh.colors, color) {
+        (Some(c), None) => c.iter().flatten().map(|&c| if c.is_finite() { c } else { fallback }).collect(),
+        _ => vec![fallback; mesh.faces.len() * 3],
+    }
+}
+
 impl GpuMesh {
     /// Uploads `mesh` with normals made by `mode`. The base colour is `color` when given,
     /// else the mesh's own (vertex colours or MTL Kd), else [`DEFAULT_ALBEDO`].
     pub fn upload(gpu: &Gpu, mesh: &Mesh, mode: NormalMode, color: Option<glam::Vec3>) -> Result<Self> {
         let corner_n = normals::corner_normals(mesh, mode);
-        let fallback = color.unwrap_or(glam::Vec3::from(DEFAULT_ALBEDO));
-        let corner_c: Option<Vec<glam::Vec3>> = if color.is_some() {
-            None
-        } else {
-            mesh.colors.as_ref().map(|c| c.iter().flatten().copied().collect())
-        };
-        let color_of = |c: usize| match &corner_c {
-            Some(cc) if cc[c].is_finite() => cc[c],
-            _ => fallback,
-        };
+        let colors = corner_colors(mesh, color);
         let corners = mesh.faces.iter().flatten().zip(&corner_n).enumerate().map(|(c, (&i, n))| {
             let v = Vertex {
                 position: mesh.positions[i as usize].to_array(),
                 normal: n.to_array(),
-                color: color_of(c).to_array(),
+                color: colors[c].to_array(),
             };
             (i, v)
         });

@@ -49,6 +49,7 @@ pub mod shading;
 pub mod style;
 pub mod stylize;
 pub mod tiles;
+pub mod trace;
 pub mod view;
 #[cfg(feature = "viewer")]
 pub mod viewer;

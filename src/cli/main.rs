@@ -171,7 +171,34 @@ fn view_verb(
         settings.render_job(spec.clone())?.check()?;
     }
     let spec = spec.loaded()?;
-    run_view(&engine(cli)?, verb, &settings, spec, out, cli.verbose)
+    let engine = engine(cli)?;
+    if verb == Verb::Render && settings.trace.enabled {
+        engine.set_progress(stage_bar());
+    }
+    run_view(&engine, verb, &settings, spec, out, cli.verbose)
+}
+
+/// A bar for the long stages of one render (path tracing) on a terminal: it follows each
+/// report and clears itself at the last.
+fn stage_bar() -> Option<lightwarp::engine::Progress> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg} {bar:30} {percent}% {elapsed} eta {eta}")
+    {
+        bar.set_style(style);
+    }
+    Some(std::sync::Arc::new(move |stage: &str, done: u64, all: u64| {
+        bar.set_length(all);
+        bar.set_position(done);
+        bar.set_message(stage.to_string());
+        if done >= all {
+            bar.finish_and_clear();
+        }
+    }))
 }
 
 /// One view of one input, as batch, turntable and bench run it.

@@ -7,7 +7,7 @@ use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::builder::build_bvh2;
 use obvhs::bvh2::Bvh2;
-use obvhs::ray::Ray;
+use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use std::sync::OnceLock;
@@ -34,24 +34,29 @@ impl Edges {
     /// arithmetic as `hits` in occlusion.wgsl.
     #[inline(always)]
     pub(super) fn hits(&self, o: Vec3A, d: Vec3A, reach: f32) -> bool {
+        self.meets(o, d).is_some_and(|(t, _)| t > 0.0 && t < reach)
+    }
+
+    /// Where the line o + t d meets the triangle: t and the barycentrics of v1 and v2.
+    #[inline(always)]
+    fn meets(&self, o: Vec3A, d: Vec3A) -> Option<(f32, [f32; 2])> {
         let p = d.cross(self.e2);
         let det = self.e1.dot(p);
         if det.abs() < 1e-20 {
-            return false;
+            return None;
         }
         let f = 1.0 / det;
         let s = o - self.v0;
         let u = f * s.dot(p);
         if !(0.0..=1.0).contains(&u) {
-            return false;
+            return None;
         }
         let q = s.cross(self.e1);
         let v = f * d.dot(q);
         if v < 0.0 || u + v > 1.0 {
-            return false;
+            return None;
         }
-        let t = f * self.e2.dot(q);
-        t > 0.0 && t < reach
+        Some((f * self.e2.dot(q), [u, v]))
     }
 }
 
@@ -77,6 +82,17 @@ fn boxes(tris: &[Triangle], radius: f32) -> Vec<Aabb> {
             Aabb { min: b.min - pad, max: b.max + pad }
         })
         .collect()
+}
+
+/// Where a ray met the mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// The face (index into the mesh's faces).
+    pub face: u32,
+    /// Barycentric weights of the face's second and third corners.
+    pub bary: [f32; 2],
 }
 
 /// The triangles of a mesh in a BVH.
@@ -142,6 +158,27 @@ impl Bvh {
         let ray = Ray::new(o, d, 0.0, reach);
         let hit = |_: &Ray, id: usize| if self.tris[id].hits(o, d, reach) { 0.0 } else { f32::INFINITY };
         !self.tree.ray_traverse_miss(ray, hit)
+    }
+
+    /// The first triangle the ray from `o` along unit `d` meets before `reach`.
+    pub fn closest(&self, o: Vec3, d: Vec3, reach: f32) -> Option<Hit> {
+        if self.tris.is_empty() {
+            return None;
+        }
+        let (o, d) = (Vec3A::from(o), Vec3A::from(d));
+        let mut hit = RayHit::none();
+        let test = |_: &Ray, id: usize| match self.tris[id].meets(o, d) {
+            Some((t, _)) if t > 0.0 && t < reach => t,
+            _ => f32::INFINITY,
+        };
+        // The winner's barycentrics are computed again: cheaper than keeping every
+        // candidate's.
+        if !self.tree.ray_traverse(Ray::new(o, d, 0.0, reach), &mut hit, test) {
+            return None;
+        }
+        let id = hit.primitive_id as usize;
+        let (t, bary) = self.tris[id].meets(o, d)?;
+        Some(Hit { t, face: self.tree.primitive_indices[id], bary })
     }
 
     /// The tree as the GPU reads it, laid out on first use.
@@ -219,6 +256,22 @@ mod tests {
                     }
                 });
                 assert_eq!((wide, narrow), (brute, brute), "ray {i} from {o} along {dir}, reach {reach}");
+                // The nearest hit, against the nearest of all triangles.
+                let nearest = (0..mesh.faces.len())
+                    .filter_map(|f| {
+                        let [a, b, c] = mesh.faces[f].map(|k| mesh.positions[k as usize].into());
+                        let e = Edges::new(&Triangle { v0: a, v1: b, v2: c });
+                        e.meets(o3, d3).filter(|&(t, _)| t > 0.0 && t < reach).map(|(t, _)| (t, f))
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                let closest = bvh.closest(o, dir, reach);
+                assert_eq!(closest.is_some(), brute, "ray {i}: closest hit against any hit");
+                if let (Some(h), Some((t, f))) = (closest, nearest) {
+                    assert!((h.t - t).abs() <= 1e-6 * t.max(1.0), "ray {i}: t {} against {t}", h.t);
+                    let [a, b, c] = mesh.faces[h.face as usize].map(|k| mesh.positions[k as usize]);
+                    let p = a + (b - a) * h.bary[0] + (c - a) * h.bary[1];
+                    assert!((p - (o + dir * h.t)).length() < 1e-4, "ray {i}: face {} (nearest {f})", h.face);
+                }
                 hits += brute as u32;
                 rays += 1;
             }

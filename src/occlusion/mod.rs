@@ -196,6 +196,12 @@ impl RayFrame {
         }
     }
 
+    /// The camera's rays for path tracing (`samples` and `reach` are the tracer's own):
+    /// `camera`'s frame supersampled `k` times, warp magnitude `alpha`.
+    pub fn for_paths(camera: &Camera, k: u32, alpha: f32) -> RayFrame {
+        RayFrame { alpha, ..RayFrame::new(camera, k, 1.0, &OcclusionParams::default(), 0.0) }
+    }
+
     /// The view-space point at linear depth `depth` through the centre of frame pixel (x, y).
     pub fn view_point(&self, x: u32, y: u32, depth: f32) -> Vec3 {
         let (w, h) = (self.frame.0 as f32, self.frame.1 as f32);

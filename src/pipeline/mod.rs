@@ -221,6 +221,8 @@ pub struct RenderJob {
     pub quantize: Option<QuantizeParams>,
     /// Ambient occlusion on the diffuse term.
     pub occlusion: crate::occlusion::OcclusionParams,
+    /// Path tracing instead of the real-time shading (`None`: Eq. 2 on the device).
+    pub trace: Option<crate::trace::TraceParams>,
 }
 
 /// Loads a normal image, saying at -v what its guesses chose.
@@ -425,7 +427,7 @@ impl ViewSpec {
             (NormalMode::Auto { crease_angle }, levels) => subdivide::subdivide(&mesh, levels, crease_angle),
         };
         let gpu = engine.upload_mesh(&mesh, self.normals, color)?;
-        Ok(PreparedMesh::new(mesh, gpu, placement, source))
+        Ok(PreparedMesh::new(mesh, (gpu, (self.normals, color)), placement, source))
     }
 
     /// The line settings at the G-buffer's resolution (`supersample` times the output's).
@@ -846,15 +848,29 @@ impl RenderJob {
             EnvSource::File(p) => Some(p.as_path()),
             _ => None,
         };
-        let key = format!("{:?} {:?} {} {}", self.env, env_path.map(file_stamp), self.exposure, self.lights);
+        let traces = self.trace.is_some();
+        let key = format!(
+            "{:?} {:?} {} {} {traces}",
+            self.env,
+            env_path.map(file_stamp),
+            self.exposure,
+            self.lights
+        );
         engine.prepared_env(key, || {
             let t = std::time::Instant::now();
             let (env, warnings) = load_env(&self.env, self.exposure)?;
             let lights = env.median_cut(self.lights);
-            let env = GpuEnv::upload(&engine.gpu, &env, &lights);
+            let gpu = GpuEnv::upload(&engine.gpu, &env, &lights);
             log::info!("environment: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-            Ok(PreparedEnv { env, warnings })
+            Ok(PreparedEnv { env: gpu, warnings, map: traces.then_some(env) })
         })
+    }
+
+    /// The shading's parameters for `window` of `camera`'s frame at warp magnitude `alpha`.
+    fn shade_params(&self, env: &PreparedEnv, alpha: f32, camera: &Camera, window: Rect) -> ShadeParams {
+        let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
+        ShadeParams { sky: env.env.sky, ..ShadeParams::new(alpha, self.material, camera, frame) }
+            .in_window(window)
     }
 
     /// Eq. 2 with warp magnitude `alpha`, then Eq. 3 with `gamma`, on the device: the
@@ -866,15 +882,47 @@ impl RenderJob {
         env: &PreparedEnv,
         (alpha, gamma): (f32, f32),
     ) -> Result<wgpu::Buffer> {
-        let frame = env_from_world(self.view.camera.up_axis, self.env_rotate);
-        let params =
-            ShadeParams { sky: env.env.sky, ..ShadeParams::new(alpha, self.material, camera, frame) }
-                .in_window(window);
+        let params = self.shade_params(env, alpha, camera, window);
         let radiance = engine.shading.run(&engine.gpu, gb, buffers, &env.env, &params, None)?;
         if gamma != 0.0 {
             engine.contrast.run(&engine.gpu, &radiance, gamma, None);
         }
         Ok(radiance)
+    }
+
+    /// The radiance of the analysed window `a` (of `subject`, supersampled `k` times) by
+    /// path tracing, with warp magnitude `alpha`, then Eq. 3 with `gamma`, on the host.
+    fn trace(
+        &self,
+        engine: &Engine,
+        (subject, a, k): (&Subject, &Analysed, u32),
+        env: &PreparedEnv,
+        (alpha, gamma): (f32, f32),
+    ) -> Result<Vec<[f32; 4]>> {
+        let (Some(trace), Subject::Mesh(prepared), Some(map)) = (self.trace, subject, &env.map) else {
+            return Err(crate::trace::needs_mesh());
+        };
+        let scene = crate::trace::cpu::Scene {
+            bvh: prepared.bvh(),
+            mesh: &prepared.surface,
+            shading: prepared.shading(),
+            map,
+            lights: env.env.lights(),
+            params: self.shade_params(env, alpha, &a.camera, a.window),
+            rays: RayFrame::for_paths(&a.camera, k, alpha),
+            trace,
+        };
+        let listener = engine.progress();
+        let progress = |done: u64, all: u64| {
+            if let Some(l) = &listener {
+                l("trace", done, all);
+            }
+        };
+        let mut values = crate::trace::cpu::trace(&scene, (&a.gb, &a.desc), a.window, &progress);
+        if gamma != 0.0 {
+            contrast::cpu::cpu(&mut values, gamma);
+        }
+        Ok(values)
     }
 
     /// The ambient occlusion of the analysed window `a` (of `subject`, supersampled `k`
@@ -914,6 +962,7 @@ impl RenderJob {
             && !self.view.lines.draw
             && !self.compare
             && self.occlusion.mode == Occlusion::Off
+            && self.trace.is_none()
     }
 
     /// Checks the job's numbers and that its occlusion has a mesh to trace (before any
@@ -923,6 +972,17 @@ impl RenderJob {
         let image = matches!(self.view.input, Input::NormalImage { .. } | Input::NormalImageData(_));
         if image && self.occlusion.mode != Occlusion::Off {
             return Err(occlusion::needs_mesh());
+        }
+        if let Some(trace) = &self.trace {
+            trace.check()?;
+            if image {
+                return Err(crate::trace::needs_mesh());
+            }
+            if self.occlusion.mode != Occlusion::Off {
+                return Err(Error::Invalid(
+                    "--trace casts shadow rays itself: --ao is the real-time shading's; give --ao off".into(),
+                ));
+            }
         }
         crate::settings::check_range("warping.alpha", self.alpha)?;
         contrast::check_gamma(self.gamma)?;
@@ -976,6 +1036,9 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
         let ao = t.time("occlusion", || job.occlusion(engine, &subject, a, (k, job.alpha)))?;
         let shade = |alpha: f32, gamma: f32, ao: Option<&Occluded>| -> Result<Vec<[f32; 4]>> {
+            if job.trace.is_some() {
+                return job.trace(engine, (&subject, a, k), &prepared_env, (alpha, gamma));
+            }
             let on = (&a.gpu_gb, (&a.curv, ao.map(|o| &o.buffer)), &a.camera, a.window);
             let radiance = job.shade(engine, on, &prepared_env, (alpha, gamma))?;
             Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))

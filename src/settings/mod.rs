@@ -23,6 +23,7 @@ use crate::scene::normal_image::{GreenAxis, NormalEncoding};
 use crate::scene::{CameraSpec, NormalMode, Subdivide, UpAxis};
 use crate::shading::Material;
 use crate::stylize::quantize::{Bilateral, QuantizeParams};
+use crate::trace::TraceParams;
 use crate::view::{Background, CurvatureStyle, Hatch, Quantity, Tonemap};
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
@@ -187,6 +188,13 @@ settings! {
         distance: Distance = Distance::Unbounded, 1e-6 ..= 1e6; "ao-distance", "How far occluders count, as a fraction of the model's bounding radius, or unbounded";
         seed: u32 = 0; "seed", "Seed of the rays' sample sequences (a seed gives the same picture every time)";
     }
+    /// Path tracing (Section 6.1's off-line renderer).
+    trace: TraceSettings {
+        enabled: bool = false; "trace", "Path trace: the lights with shadows along their warped directions (Eq. 2), one indirect bounce by Eq. 1 (warped at the first bounce only), mirror and glass paths through the mesh";
+        samples: u32 = 64, 1 ..= 65536; "spp", "Paths per output pixel with --trace, spread over its supersamples (at least one each)";
+        no_shadows: bool = false; "no-shadows", "Trace without shadow rays (with --no-indirect: the real-time image, by sampling)";
+        no_indirect: bool = false; "no-indirect", "Trace without the indirect bounce";
+    }
     /// Contrast (Eq. 3) and cartoon quantization (Winnemöller et al. 2006).
     stylize: StylizeSettings {
         gamma: f32 = 0.0, -1 ..= 1; "gamma", "Eq. 3 contrast γ in [-1, 1] (needs α > 0)";
@@ -265,6 +273,7 @@ impl Verb {
                 "warping",
                 "shading",
                 "occlusion",
+                "trace",
                 "stylize",
             ],
             Verb::Curvature => {
@@ -448,6 +457,12 @@ impl Settings {
                 distance: self.occlusion.distance,
                 seed: self.occlusion.seed,
             },
+            trace: self.trace.enabled.then_some(TraceParams {
+                samples: self.trace.samples,
+                shadows: !self.trace.no_shadows,
+                indirect: !self.trace.no_indirect,
+                seed: self.occlusion.seed,
+            }),
         })
     }
 

@@ -81,6 +81,15 @@ pub fn diffuse_under_uniform_sky(rd: Vec3, rs: Vec3, ne: f32) -> Vec3 {
     rd * (Vec3::ONE - rs) * (1.0 - (1.0 - ne.max(0.0) * 0.5).powi(5))
 }
 
+/// The diffuse lobe ρ_d of Ashikhmin–Shirley for light and eye cosines `nl`, `ne` (without
+/// the cosine factor).
+pub fn diffuse_lobe(rd: Vec3, rs: Vec3, nl: f32, ne: f32) -> Vec3 {
+    rd * (Vec3::ONE - rs)
+        * (28.0 / (23.0 * PI))
+        * (1.0 - (1.0 - nl * 0.5).powi(5))
+        * (1.0 - (1.0 - ne * 0.5).powi(5))
+}
+
 /// ρ(l, e) · (n·l) of Ashikhmin–Shirley for unit light `l`, eye `e`, normal `n`, tangent `t`
 /// (b = n × t). Zero below the horizon of either direction.
 pub fn ashikhmin(m: &Material, rd: Vec3, rs: Vec3, n: Vec3, t: Vec3, l: Vec3, e: Vec3) -> Vec3 {
@@ -88,11 +97,7 @@ pub fn ashikhmin(m: &Material, rd: Vec3, rs: Vec3, n: Vec3, t: Vec3, l: Vec3, e:
     if nl <= 0.0 || ne <= 0.0 {
         return Vec3::ZERO;
     }
-    let diffuse = rd
-        * (Vec3::ONE - rs)
-        * (28.0 / (23.0 * PI))
-        * (1.0 - (1.0 - nl * 0.5).powi(5))
-        * (1.0 - (1.0 - ne * 0.5).powi(5));
+    let diffuse = diffuse_lobe(rd, rs, nl, ne);
     let mut spec = Vec3::ZERO;
     if rs.max_element() > 0.0 {
         let h = (l + e).normalize();

@@ -194,6 +194,22 @@ impl Environment {
             .sum()
     }
 
+    /// The radiance towards unit direction `d` (environment frame), bilinear between texel
+    /// centres, wrapping in longitude: what the GPU's sampler returns, on the host (the
+    /// path tracer's escaping rays).
+    pub fn lookup(&self, d: Vec3) -> Vec3 {
+        let (u, v) = dir_uv(d);
+        let x = u * self.width as f32 - 0.5;
+        let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let wrap = |x: f32| (x as i64).rem_euclid(self.width as i64) as u32;
+        let (xa, xb) = (wrap(x0), wrap(x0 + 1.0));
+        let (ya, yb) = (y0 as u32, (y0 as u32 + 1).min(self.height - 1));
+        let row = |y| self.texel(xa, y).lerp(self.texel(xb, y), fx);
+        row(ya).lerp(row(yb), fy)
+    }
+
     fn texel(&self, x: u32, y: u32) -> Vec3 {
         self.texels[(y * self.width + x) as usize]
     }

@@ -43,6 +43,11 @@ impl GpuEnv {
         GpuEnv { view: tex.create_view(&Default::default()), lights: lights.to_vec(), sky: env.constant() }
     }
 
+    /// The pre-sampled lights (environment frame).
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
     /// The lights in view space as the shader reads them: (dir, 0), (power, 0) pairs.
     fn light_buffer(&self, gpu: &Gpu, p: &ShadeParams) -> wgpu::Buffer {
         let mut data: Vec<[f32; 4]> = Vec::new();

@@ -48,6 +48,8 @@ impl Request {
             s.curvature.hatch = Hatch::None;
             // A quarter of the rays (at least 4 an output pixel): noisier, four times sooner.
             s.occlusion.samples = (s.occlusion.samples / 4).max(4).min(s.occlusion.samples);
+            // Paths the same way, and at most 16 a pixel while the view moves.
+            s.trace.samples = (s.trace.samples / 4).clamp(1, 16).min(s.trace.samples);
         }
         s
     }

@@ -1,0 +1,368 @@
+//! Paths on the CPU: every pixel of a G-buffer window, rows in parallel (rayon). Directions
+//! are in view space, as the G-buffer's normals and the shading's lights are; rays go to
+//! world space for the BVH.
+
+use super::{Rng, TraceParams};
+use crate::analysis::Descriptor;
+use crate::engine::SurfaceShading;
+use crate::gbuffer::GBuffer;
+use crate::occlusion::bvh::{Bvh, Hit};
+use crate::occlusion::{basis, cosine_dir, lit_after_warp, RayFrame};
+use crate::shading::brdf::{self, Kind};
+use crate::shading::cpu::tangent;
+use crate::shading::{Environment, Light, ShadeParams};
+use crate::tiles::Rect;
+use crate::warping::{self, Frame};
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use smallvec::SmallVec;
+use std::f32::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The most reflections and refractions a mirror or glass path makes before it takes the
+/// environment along its last direction.
+pub const MAX_BOUNCES: u32 = 12;
+
+/// Index of refraction of glass (the real-time shading's).
+const IOR: f32 = 1.5;
+
+/// What every path of a frame shares.
+pub struct Scene<'a> {
+    /// The mesh's rays.
+    pub bvh: &'a Bvh,
+    /// The mesh (its faces, in world space).
+    pub mesh: &'a crate::scene::Mesh,
+    /// Its shading normals and colours.
+    pub shading: &'a SurfaceShading,
+    /// The environment map, for paths that leave the mesh.
+    pub map: &'a Environment,
+    /// The pre-sampled lights (environment frame).
+    pub lights: &'a [Light],
+    /// The shading's parameters (material, frame, a uniform sky).
+    pub params: ShadeParams,
+    /// The camera's rays (the surface point of each pixel).
+    pub rays: RayFrame,
+    /// The tracer's settings.
+    pub trace: TraceParams,
+}
+
+/// A point where light is gathered: world position (already off the surface), view-space
+/// normal, eye and tangent, reflectances.
+struct At {
+    o: Vec3,
+    /// The same distance below the surface (where a refracted path starts).
+    below: Vec3,
+    n: Vec3,
+    e: Vec3,
+    t: Vec3,
+    rd: Vec3,
+    rs: Vec3,
+}
+
+/// The warp at the first bounce: the frame and the scale factors.
+#[derive(Clone, Copy)]
+struct Warp {
+    frame: Frame,
+    lam: Vec2,
+}
+
+impl Warp {
+    fn none() -> Warp {
+        Warp { frame: Frame { u: Vec2::X }, lam: Vec2::ONE }
+    }
+
+    fn is_identity(&self) -> bool {
+        self.lam == Vec2::ONE
+    }
+
+    /// W(l), view space.
+    fn forward(&self, l: Vec3) -> Vec3 {
+        match self.is_identity() {
+            true => l,
+            false => self.frame.to_view(warping::warp(self.frame.to_local(l), self.lam)),
+        }
+    }
+}
+
+/// Paths a pixel adds in one pass: progress is heard after each row of each pass.
+pub const PASS: u32 = 8;
+
+/// Radiance per pixel of `gb`, the G-buffer of `window` of the frame, with its descriptor
+/// (κu, κv, ux, uy per texel) — each pixel the mean of its paths — and λu λv. The paths go
+/// in passes of [`PASS`] per pixel; `progress(done, all)` hears of each row of each pass. A
+/// pixel adds its paths in the same order whatever the passes, so the bits do not depend
+/// on them.
+pub fn trace(
+    scene: &Scene,
+    (gb, desc): (&GBuffer, &Descriptor),
+    window: Rect,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Vec<[f32; 4]> {
+    let w = gb.width as usize;
+    let lights = scene.params.view_lights(scene.lights);
+    let paths = scene.trace.per_texel(scene.rays.k);
+    let passes = paths.div_ceil(PASS);
+    let all = gb.height as u64 * passes as u64;
+    let done = AtomicU64::new(0);
+    let mut sums = vec![Vec3::ZERO; gb.texels.len()];
+    for pass in 0..passes {
+        let range = pass * PASS..((pass + 1) * PASS).min(paths);
+        sums.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            for (x, sum) in row.iter_mut().enumerate() {
+                let i = y * w + x;
+                if gb.covered(i) {
+                    let pixel = ((window.x + x as u32, window.y + y as u32), (x as u32, y as u32));
+                    scene.paths(pixel, (gb, desc, i), &lights, (range.clone(), sum));
+                }
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, all);
+        });
+    }
+    (0..sums.len())
+        .map(|i| {
+            if !gb.covered(i) {
+                return [0.0, 0.0, 0.0, 1.0];
+            }
+            let c = desc.curv[i];
+            let lam = warping::lambdas(scene.params.alpha, c[0], c[1]);
+            let l = sums[i] / paths as f32;
+            [l.x, l.y, l.z, lam.x * lam.y]
+        })
+        .collect()
+}
+
+impl Scene<'_> {
+    /// Adds paths `range` of one pixel to `sum`: frame pixel `pixel.0`, G-buffer pixel
+    /// `pixel.1` (texel `i` of `gb`).
+    fn paths(
+        &self,
+        ((fx, fy), (gx, gy)): ((u32, u32), (u32, u32)),
+        (gb, desc, i): (&GBuffer, &Descriptor, usize),
+        lights: &[Light],
+        (range, sum): (std::ops::Range<u32>, &mut Vec3),
+    ) {
+        let (t, curv) = (gb.texels[i], desc.curv[i]);
+        let (n, depth) = (Vec3::new(t[0], t[1], t[2]), t[3]);
+        let base = Vec3::from_slice(&gb.albedo[i][..3]);
+        let frame = Frame { u: Vec2::new(curv[2], curv[3]) };
+        let warp = Warp { frame, lam: warping::lambdas(self.params.alpha, curv[0], curv[1]) };
+        let (rd, rs) = self.params.material.reflectances(base);
+        let at = At {
+            o: self.rays.origin(fx, fy, depth, n),
+            below: self.rays.origin(fx, fy, depth, -n),
+            n,
+            e: self.params.eye(gx, gy),
+            t: tangent(n, frame.u),
+            rd,
+            rs,
+        };
+        let k = self.rays.k;
+        let (first, step) = ((fy % k) * k + fx % k, k * k);
+        for p in range {
+            let mut rng = Rng::new((fx / k, fy / k), first + p * step, self.trace.seed);
+            *sum += match self.params.material.kind {
+                Kind::Brdf => self.first_bounce(&at, warp, lights, &mut rng),
+                Kind::Mirror => self.mirror(&at, base, warp, &mut rng),
+                Kind::Glass => self.glass(&at, base, warp, &mut rng),
+            };
+        }
+    }
+
+    /// Direct light (warped, Eq. 2) and one indirect bounce (Eq. 1) at the first hit.
+    fn first_bounce(&self, at: &At, warp: Warp, lights: &[Light], rng: &mut Rng) -> Vec3 {
+        let direct = self.direct(at, warp, lights, rng);
+        if !self.trace.indirect {
+            return direct;
+        }
+        let omega = cosine_dir(at.n, rng.next2());
+        let d = warp.forward(omega);
+        let nl = at.n.dot(omega);
+        if at.n.dot(d) <= 0.0 || nl <= 0.0 {
+            return direct;
+        }
+        let Some((q, _)) = self.hit(at.o, d) else { return direct };
+        let (rd, rs) = self.params.material.reflectances(q.base);
+        let there = At { o: q.o, below: q.point, n: q.n, e: -d, t: basis(q.n).0, rd, rs };
+        // ρ ⟨n·ω⟩ / pdf, with pdf = ⟨n·ω⟩ / π.
+        let weight = brdf::ashikhmin(&self.params.material, at.rd, at.rs, at.n, at.t, omega, at.e) * PI / nl;
+        direct + weight * self.direct(&there, Warp::none(), lights, rng)
+    }
+
+    /// Eq. 2 at `at` with visibility: one light, picked by its unshadowed share, takes the
+    /// shadow ray; a uniform sky's diffuse lobe takes one cosine-weighted ray.
+    fn direct(&self, at: &At, warp: Warp, lights: &[Light], rng: &mut Rng) -> Vec3 {
+        let m = &self.params.material;
+        let ne = at.n.dot(at.e);
+        let mut out = Vec3::ZERO;
+        let rd = match self.params.sky {
+            Some(sky) if at.rd.max_element() > 0.0 => {
+                out += sky * self.sky_diffuse(at, warp, ne, rng);
+                Vec3::ZERO
+            }
+            _ => at.rd,
+        };
+        let mut shares: SmallVec<[(Vec3, Vec3); 64]> = SmallVec::new();
+        for light in lights {
+            if at.n.dot(light.dir) <= 0.0 {
+                continue;
+            }
+            let local = warp.frame.to_local(light.dir);
+            let l = if warp.is_identity() {
+                light.dir
+            } else {
+                warp.frame.to_view(warping::warp_inv(local, warp.lam))
+            };
+            if at.n.dot(l) <= 0.0 {
+                continue;
+            }
+            let f = brdf::ashikhmin(m, rd, at.rs, at.n, at.t, l, at.e)
+                * light.power
+                * warping::jacobian(local, warp.lam);
+            shares.push((f, l));
+        }
+        if !self.trace.shadows {
+            return out + shares.iter().map(|s| s.0).sum::<Vec3>();
+        }
+        let total: f32 = shares.iter().map(|s| crate::color::luminance(s.0)).sum();
+        if total <= 0.0 {
+            return out;
+        }
+        let mut pick = rng.next() * total;
+        for &(f, l) in &shares {
+            let share = crate::color::luminance(f);
+            if share <= 0.0 {
+                continue;
+            }
+            pick -= share;
+            if pick < 0.0 {
+                let open = !self.bvh.occluded(at.o, self.rays.world_from_view * l, f32::INFINITY);
+                return out + if open { f * (total / share) } else { Vec3::ZERO };
+            }
+        }
+        out
+    }
+
+    /// The diffuse lobe under a uniform sky of radiance one, with visibility: closed form
+    /// without shadows, else one cosine-weighted ray, dark where it meets the mesh or where
+    /// the warp sends its light below the horizon.
+    fn sky_diffuse(&self, at: &At, warp: Warp, ne: f32, rng: &mut Rng) -> Vec3 {
+        if !self.trace.shadows {
+            return brdf::diffuse_under_uniform_sky(at.rd, at.rs, ne);
+        }
+        let omega = cosine_dir(at.n, rng.next2());
+        let open = lit_after_warp(at.n, omega, warp.frame, warp.lam)
+            && !self.bvh.occluded(at.o, self.rays.world_from_view * omega, f32::INFINITY);
+        match open {
+            // ρ_d ⟨n·ω⟩ / pdf = π ρ_d.
+            true => PI * brdf::diffuse_lobe(at.rd, at.rs, at.n.dot(omega), ne),
+            false => Vec3::ZERO,
+        }
+    }
+
+    /// A mirror: the environment (or the mesh) along the warped reflected direction.
+    fn mirror(&self, at: &At, base: Vec3, warp: Warp, rng: &mut Rng) -> Vec3 {
+        let ne = at.n.dot(at.e).max(0.0);
+        let r = warp.forward(2.0 * ne * at.n - at.e);
+        schlick(base, ne) * self.specular(at.o, r, 1, rng)
+    }
+
+    /// Glass: the warped reflected or refracted direction, picked by Fresnel.
+    fn glass(&self, at: &At, base: Vec3, warp: Warp, rng: &mut Rng) -> Vec3 {
+        let ne = at.n.dot(at.e).max(0.0);
+        let f = schlick(Vec3::splat(self.params.material.specular), ne).x;
+        if rng.next() < f {
+            return self.specular(at.o, warp.forward(2.0 * ne * at.n - at.e), 1, rng);
+        }
+        let Some(t) = refract(-at.e, at.n, 1.0 / IOR) else {
+            return self.specular(at.o, warp.forward(2.0 * ne * at.n - at.e), 1, rng);
+        };
+        base * self.specular(at.below, warp.forward(t), 1, rng)
+    }
+
+    /// Radiance arriving at `o` from direction `d` (view space) along a mirror or glass
+    /// path: the environment where the ray leaves, else a reflection or refraction at the
+    /// hit, at most [`MAX_BOUNCES`] deep.
+    fn specular(&self, o: Vec3, d: Vec3, depth: u32, rng: &mut Rng) -> Vec3 {
+        let Some((q, inside)) = self.hit(o, d) else { return self.sky(d) };
+        if depth >= MAX_BOUNCES {
+            return self.sky(d);
+        }
+        let m = &self.params.material;
+        let cos = q.n.dot(-d).max(0.0);
+        let reflected = d + 2.0 * cos * q.n;
+        if m.kind == Kind::Mirror {
+            return schlick(q.base, cos) * self.specular(q.o, reflected, depth + 1, rng);
+        }
+        // Glass: from outside into it (tinted by its colour), or from inside out.
+        let eta = if inside { IOR } else { 1.0 / IOR };
+        let Some(t) = refract(d, q.n, eta) else {
+            return self.specular(q.o, reflected, depth + 1, rng); // total internal reflection
+        };
+        let outer_cos = if inside { -t.dot(q.n) } else { cos };
+        if rng.next() < schlick(Vec3::splat(m.specular), outer_cos.max(0.0)).x {
+            return self.specular(q.o, reflected, depth + 1, rng);
+        }
+        let tint = if inside { Vec3::ONE } else { q.base };
+        tint * self.specular(q.o - 2.0 * (q.o - q.point), t, depth + 1, rng)
+    }
+
+    /// The environment towards view-space direction `d`.
+    fn sky(&self, d: Vec3) -> Vec3 {
+        self.map.lookup(self.params.env_from_view * d)
+    }
+
+    /// The first surface along view-space `d` from world point `o`: the hit, and whether
+    /// the ray met the surface from behind (from inside a closed mesh).
+    fn hit(&self, o: Vec3, d: Vec3) -> Option<(Surface, bool)> {
+        let dw = self.rays.world_from_view * d;
+        let hit = self.bvh.closest(o, dw, f32::INFINITY)?;
+        Some(self.surface(o + dw * hit.t, hit, d))
+    }
+
+    /// The shading at a hit seen along view-space `d`: normal facing the ray, base colour,
+    /// and a point just off the surface on the ray's side.
+    fn surface(&self, point: Vec3, hit: Hit, d: Vec3) -> (Surface, bool) {
+        let f = hit.face as usize;
+        let [a, b, c] = self.mesh.faces[f].map(|i| self.mesh.positions[i as usize]);
+        let [wa, wb, wc] = [1.0 - hit.bary[0] - hit.bary[1], hit.bary[0], hit.bary[1]];
+        let mix = |v: &[Vec3]| v[3 * f] * wa + v[3 * f + 1] * wb + v[3 * f + 2] * wc;
+        let view_from_world = self.rays.world_from_view.transpose();
+        let geometric = view_from_world * (b - a).cross(c - a).normalize_or_zero();
+        let inside = geometric.dot(d) > 0.0;
+        let side = if inside { -1.0 } else { 1.0 };
+        let mut n = (view_from_world * mix(&self.shading.normals)).normalize_or_zero() * side;
+        // A shading normal that turns away from the ray is replaced by the face's.
+        if n.dot(d) >= 0.0 {
+            n = geometric * side;
+        }
+        let offset = 1e-5 * self.bvh.radius + 4.0 * f32::EPSILON * point.abs().max_element();
+        let o = point + self.rays.world_from_view * (geometric * side) * offset;
+        (Surface { o, point, n, base: mix(&self.shading.colors) }, inside)
+    }
+}
+
+/// Where a path met the mesh.
+struct Surface {
+    /// World position just off the surface, on the side the ray came from.
+    o: Vec3,
+    /// The hit itself.
+    point: Vec3,
+    /// View-space shading normal, towards the ray's origin.
+    n: Vec3,
+    /// Base colour.
+    base: Vec3,
+}
+
+/// Schlick's Fresnel reflectance for reflectance `f0` at normal incidence and cosine `c`.
+fn schlick(f0: Vec3, c: f32) -> Vec3 {
+    f0 + (Vec3::ONE - f0) * (1.0 - c).powi(5)
+}
+
+/// The direction refracted from unit `d` through a surface of unit normal `n` (facing
+/// against `d`) with IOR ratio `eta` (incident over transmitted); `None` past the critical
+/// angle.
+fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let c = -n.dot(d);
+    let k = 1.0 - eta * eta * (1.0 - c * c);
+    (k >= 0.0).then(|| (eta * d + (eta * c - k.sqrt()) * n).normalize())
+}
