@@ -122,18 +122,29 @@ fn without_shadows_or_bounce_the_paths_give_the_real_time_image() {
 #[test]
 fn the_noise_falls_as_one_over_the_root_of_the_paths() {
     // Two seeds give independent estimates: their difference has a spread of √2 σ/√N, so
-    // sixteen times the paths make it four times smaller.
+    // sixteen times the paths make it four times smaller. Without shadow rays the direct
+    // light is exact and the noise is the bounce's alone, plain Monte Carlo: 1/√N. With
+    // them, the light picks are stratified over a pixel's paths, which can only fall faster.
     let e = &common::engines()[0];
     let s = settings(64, "studio", "diffuse", 0.4);
-    let spread = |spp| {
-        let a = radiance(e, &traced(&s, spp, 1), &cow());
-        let b = radiance(e, &traced(&s, spp, 2), &cow());
-        compare(&a, &b).1
+    let spread = |spp, shadows: bool| {
+        let run = |seed| {
+            let mut t = traced(&s, spp, seed);
+            t.trace.no_shadows = !shadows;
+            radiance(e, &t, &cow())
+        };
+        compare(&run(1), &run(2)).1
     };
-    let (few, many) = (spread(4), spread(64));
-    let ratio = few / many;
-    assert!(many > 0.0, "paths without noise");
-    assert!((3.2..5.0).contains(&ratio), "4 paths: {few}, 64 paths: {many}, ratio {ratio} (expected 4)");
+    for shadows in [false, true] {
+        let (few, many) = (spread(4, shadows), spread(64, shadows));
+        let ratio = few / many;
+        let expected = if shadows { 3.2..12.0 } else { 3.2..5.0 };
+        assert!(many > 0.0, "shadows {shadows}: paths without noise");
+        assert!(
+            expected.contains(&ratio),
+            "shadows {shadows}: 4 paths {few}, 64 paths {many}, ratio {ratio}"
+        );
+    }
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]

@@ -7,7 +7,7 @@ use crate::analysis::Descriptor;
 use crate::engine::SurfaceShading;
 use crate::gbuffer::GBuffer;
 use crate::occlusion::bvh::{Bvh, Hit};
-use crate::occlusion::{basis, cosine_dir, lit_after_warp, RayFrame};
+use crate::occlusion::{basis, cosine_dir, lit_after_warp, sample, RayFrame};
 use crate::shading::brdf::{self, Kind};
 use crate::shading::cpu::tangent;
 use crate::shading::{Environment, Light, ShadeParams};
@@ -22,6 +22,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// The most reflections and refractions a mirror or glass path makes before it takes the
 /// environment along its last direction.
 pub const MAX_BOUNCES: u32 = 12;
+
+/// The share of a point's direct light (luminance) above which a light takes a shadow ray
+/// of its own: at most eight such, the sun of a sky always among them.
+pub const OWN_RAY: f32 = 0.125;
 
 /// Index of refraction of glass (the real-time shading's).
 const IOR: f32 = 1.5;
@@ -58,6 +62,10 @@ struct At {
     rd: Vec3,
     rs: Vec3,
 }
+
+/// The numbers a point's direct light draws: where its light pick falls in [0, 1), and its
+/// sky ray's point of [0, 1)².
+type Draws = (f32, Vec2);
 
 /// The warp at the first bounce: the frame and the scale factors.
 #[derive(Clone, Copy)]
@@ -156,12 +164,19 @@ impl Scene<'_> {
             rd,
             rs,
         };
+        let (start, first, step) = self.rays.sequence(fx, fy);
         let k = self.rays.k;
-        let (first, step) = ((fy % k) * k + fx % k, k * k);
+        // The output pixel's paths: `step` supersamples of `per_texel` each.
+        let count = (self.trace.per_texel(k) * step) as f32;
         for p in range {
-            let mut rng = Rng::new((fx / k, fy / k), first + p * step, self.trace.seed);
+            let index = first + p * step;
+            let mut rng = Rng::new((fx / k, fy / k), index, self.trace.seed);
+            // The first bounce's light pick is stratified over the output pixel's paths and
+            // its sky ray follows the pixel's R2 sequence (the occlusion stage's): a pixel's
+            // paths visit its lights in proportion, not by chance.
+            let draws = ((index as f32 + rng.uniform()) / count, sample(start, index));
             *sum += match self.params.material.kind {
-                Kind::Brdf => self.first_bounce(&at, warp, lights, &mut rng),
+                Kind::Brdf => self.first_bounce(&at, warp, lights, (draws, &mut rng)),
                 Kind::Mirror => self.mirror(&at, base, warp, &mut rng),
                 Kind::Glass => self.glass(&at, base, warp, &mut rng),
             };
@@ -169,12 +184,12 @@ impl Scene<'_> {
     }
 
     /// Direct light (warped, Eq. 2) and one indirect bounce (Eq. 1) at the first hit.
-    fn first_bounce(&self, at: &At, warp: Warp, lights: &[Light], rng: &mut Rng) -> Vec3 {
-        let direct = self.direct(at, warp, lights, rng);
+    fn first_bounce(&self, at: &At, warp: Warp, lights: &[Light], (draws, rng): (Draws, &mut Rng)) -> Vec3 {
+        let direct = self.direct(at, warp, lights, draws);
         if !self.trace.indirect {
             return direct;
         }
-        let omega = cosine_dir(at.n, rng.next2());
+        let omega = cosine_dir(at.n, rng.uniform2());
         let d = warp.forward(omega);
         let nl = at.n.dot(omega);
         if at.n.dot(d) <= 0.0 || nl <= 0.0 {
@@ -185,18 +200,18 @@ impl Scene<'_> {
         let there = At { o: q.o, below: q.point, n: q.n, e: -d, t: basis(q.n).0, rd, rs };
         // ρ ⟨n·ω⟩ / pdf, with pdf = ⟨n·ω⟩ / π.
         let weight = brdf::ashikhmin(&self.params.material, at.rd, at.rs, at.n, at.t, omega, at.e) * PI / nl;
-        direct + weight * self.direct(&there, Warp::none(), lights, rng)
+        direct + weight * self.direct(&there, Warp::none(), lights, (rng.uniform(), rng.uniform2()))
     }
 
     /// Eq. 2 at `at` with visibility: one light, picked by its unshadowed share, takes the
     /// shadow ray; a uniform sky's diffuse lobe takes one cosine-weighted ray.
-    fn direct(&self, at: &At, warp: Warp, lights: &[Light], rng: &mut Rng) -> Vec3 {
+    fn direct(&self, at: &At, warp: Warp, lights: &[Light], (pick, sky_ray): Draws) -> Vec3 {
         let m = &self.params.material;
         let ne = at.n.dot(at.e);
         let mut out = Vec3::ZERO;
         let rd = match self.params.sky {
             Some(sky) if at.rd.max_element() > 0.0 => {
-                out += sky * self.sky_diffuse(at, warp, ne, rng);
+                out += sky * self.sky_diffuse(at, warp, ne, sky_ray);
                 Vec3::ZERO
             }
             _ => at.rd,
@@ -223,20 +238,38 @@ impl Scene<'_> {
         if !self.trace.shadows {
             return out + shares.iter().map(|s| s.0).sum::<Vec3>();
         }
-        let total: f32 = shares.iter().map(|s| crate::color::luminance(s.0)).sum();
+        out + self.shadowed(at.o, &shares, pick)
+    }
+
+    /// Σ f_j V_j over lights' terms `shares` (f_j, direction) from world point `o`: a light
+    /// of at least [`OWN_RAY`] of the luminance takes its own shadow ray; one of the rest,
+    /// picked by its luminance, takes one ray for them all (f_k R / lum(f_k), R their
+    /// luminance). Unbiased, and a sun costs no noise: its shadow is exact.
+    fn shadowed(&self, o: Vec3, shares: &[(Vec3, Vec3)], pick: f32) -> Vec3 {
+        let lum = crate::color::luminance;
+        let total: f32 = shares.iter().map(|s| lum(s.0)).sum();
         if total <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let open = |l: Vec3| !self.bvh.occluded(o, self.rays.world_from_view * l, f32::INFINITY);
+        let own = |f: Vec3| lum(f) >= OWN_RAY * total;
+        let mut out = Vec3::ZERO;
+        let mut rest = 0.0;
+        for &(f, l) in shares {
+            match own(f) {
+                true if open(l) => out += f,
+                true => {}
+                false => rest += lum(f).max(0.0),
+            }
+        }
+        if rest <= 0.0 {
             return out;
         }
-        let mut pick = rng.next() * total;
-        for &(f, l) in &shares {
-            let share = crate::color::luminance(f);
-            if share <= 0.0 {
-                continue;
-            }
-            pick -= share;
+        let mut pick = pick * rest;
+        for &(f, l) in shares.iter().filter(|s| !own(s.0) && lum(s.0) > 0.0) {
+            pick -= lum(f);
             if pick < 0.0 {
-                let open = !self.bvh.occluded(at.o, self.rays.world_from_view * l, f32::INFINITY);
-                return out + if open { f * (total / share) } else { Vec3::ZERO };
+                return out + if open(l) { f * (rest / lum(f)) } else { Vec3::ZERO };
             }
         }
         out
@@ -245,11 +278,11 @@ impl Scene<'_> {
     /// The diffuse lobe under a uniform sky of radiance one, with visibility: closed form
     /// without shadows, else one cosine-weighted ray, dark where it meets the mesh or where
     /// the warp sends its light below the horizon.
-    fn sky_diffuse(&self, at: &At, warp: Warp, ne: f32, rng: &mut Rng) -> Vec3 {
+    fn sky_diffuse(&self, at: &At, warp: Warp, ne: f32, u: Vec2) -> Vec3 {
         if !self.trace.shadows {
             return brdf::diffuse_under_uniform_sky(at.rd, at.rs, ne);
         }
-        let omega = cosine_dir(at.n, rng.next2());
+        let omega = cosine_dir(at.n, u);
         let open = lit_after_warp(at.n, omega, warp.frame, warp.lam)
             && !self.bvh.occluded(at.o, self.rays.world_from_view * omega, f32::INFINITY);
         match open {
@@ -270,7 +303,7 @@ impl Scene<'_> {
     fn glass(&self, at: &At, base: Vec3, warp: Warp, rng: &mut Rng) -> Vec3 {
         let ne = at.n.dot(at.e).max(0.0);
         let f = schlick(Vec3::splat(self.params.material.specular), ne).x;
-        if rng.next() < f {
+        if rng.uniform() < f {
             return self.specular(at.o, warp.forward(2.0 * ne * at.n - at.e), 1, rng);
         }
         let Some(t) = refract(-at.e, at.n, 1.0 / IOR) else {
@@ -299,7 +332,7 @@ impl Scene<'_> {
             return self.specular(q.o, reflected, depth + 1, rng); // total internal reflection
         };
         let outer_cos = if inside { -t.dot(q.n) } else { cos };
-        if rng.next() < schlick(Vec3::splat(m.specular), outer_cos.max(0.0)).x {
+        if rng.uniform() < schlick(Vec3::splat(m.specular), outer_cos.max(0.0)).x {
             return self.specular(q.o, reflected, depth + 1, rng);
         }
         let tint = if inside { Vec3::ONE } else { q.base };

@@ -7,9 +7,11 @@
 //! - **Direct light** is Eq. 2 over the pre-sampled lights with visibility: light j at ℓ'
 //!   lights p from ω = W⁻¹(ℓ') with weight J(ℓ') (as the real-time shading does) and counts
 //!   where the ray from p along ω leaves the mesh (the light, moved by the warp, is shadowed
-//!   where it now comes from: the same visibility as `--ao warped`). One light per path,
-//!   picked in proportion to its unshadowed share, takes the shadow ray: the estimate is
-//!   unbiased and its only noise is the visibility's. A uniform sky's diffuse lobe, which the
+//!   where it now comes from: the same visibility as `--ao warped`). A light with an eighth
+//!   or more of the point's light takes its own shadow ray (a sun's shadow is exact); one of
+//!   the rest, picked by its share, takes one ray for them all, the picks stratified over an
+//!   output pixel's paths. The estimate is unbiased, and without shadows it is exactly Eq.
+//!   2's sum. A uniform sky's diffuse lobe, which the
 //!   real-time shading integrates in closed form, is sampled by one cosine-weighted ray, dark
 //!   where the mesh or the warp (W(ω) below the horizon) stops it.
 //! - **One indirect bounce** by Eq. 1: ω cosine-weighted about n, the BRDF at ω, and the
@@ -73,14 +75,14 @@ impl Rng {
     }
 
     /// A number in [0, 1) (24 bits).
-    pub fn next(&mut self) -> f32 {
+    pub fn uniform(&mut self) -> f32 {
         self.0 = self.0.wrapping_add(0x9e37_79b9);
         (hash(self.0) >> 8) as f32 * (1.0 / 16_777_216.0)
     }
 
     /// A point of [0, 1)².
-    pub fn next2(&mut self) -> glam::Vec2 {
-        glam::Vec2::new(self.next(), self.next())
+    pub fn uniform2(&mut self) -> glam::Vec2 {
+        glam::Vec2::new(self.uniform(), self.uniform())
     }
 }
 
@@ -92,12 +94,12 @@ mod tests {
     fn the_numbers_are_uniform_and_differ_between_paths() {
         let mut r = Rng::new((3, 4), 0, 0);
         let n = 100_000;
-        let xs: Vec<f32> = (0..n).map(|_| r.next()).collect();
+        let xs: Vec<f32> = (0..n).map(|_| r.uniform()).collect();
         let mean = xs.iter().sum::<f32>() / n as f32;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / n as f32;
         assert!((mean - 0.5).abs() < 0.005 && (var - 1.0 / 12.0).abs() < 0.002, "{mean} {var}");
         assert!(xs.iter().all(|x| (0.0..1.0).contains(x)));
-        let first = |p, i, s| Rng::new(p, i, s).next();
+        let first = |p, i, s| Rng::new(p, i, s).uniform();
         assert_ne!(first((3, 4), 0, 0), first((3, 4), 1, 0));
         assert_ne!(first((3, 4), 0, 0), first((4, 3), 0, 0));
         assert_ne!(first((3, 4), 0, 0), first((3, 4), 0, 1));
