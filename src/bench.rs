@@ -81,6 +81,7 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let input_times = input_stages(&cpu_gb, &mesh)?;
             let occlusion_times =
                 occlusion_stages(engine, (&gb, &cpu_gb), (&desc.curv, &cpu_desc), &mesh, &camera);
+            let trace_times = trace_stages((&cpu_gb, &cpu_desc), (&mesh, &studio, &env), &camera);
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
@@ -92,8 +93,12 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             rows.add("gpu shading (54 lights, plastic)", t_shading.0, t_shading.1);
             rows.add("gpu stylize.contrast (Eq. 3)", t_contrast.0, t_contrast.1);
             rows.add("gpu readback (descriptor)", t_readback, None);
-            for (name, d) in
-                style_times.into_iter().chain(input_times).chain(view_times).chain(occlusion_times)
+            for (name, d) in style_times
+                .into_iter()
+                .chain(input_times)
+                .chain(view_times)
+                .chain(occlusion_times)
+                .chain(trace_times)
             {
                 rows.add(name, d, None);
             }
@@ -240,6 +245,40 @@ fn occlusion_stages(
             engine.gpu.wait();
             rows.push((gpu_name, t.elapsed()));
         }
+    }
+    rows
+}
+
+/// Paths a pixel of the trace rows.
+const BENCH_PATHS: u32 = 4;
+
+/// Path tracing on the bench mesh ([`BENCH_PATHS`] paths a pixel, plastic under the studio,
+/// α = 0.2): whole paths, and the direct light alone (shadow rays, no bounce).
+fn trace_stages(
+    (gb, desc): (&crate::GBuffer, &crate::Descriptor),
+    (mesh, map, env): (&crate::scene::Mesh, &Environment, &GpuEnv),
+    camera: &crate::scene::Camera,
+) -> Vec<(&'static str, Duration)> {
+    use crate::trace::{cpu, TraceParams};
+    let bvh = crate::occlusion::bvh::Bvh::build(&mesh.positions, &mesh.faces);
+    let shading = crate::engine::SurfaceShading {
+        normals: crate::scene::normals::corner_normals(mesh, NormalMode::default()),
+        colors: crate::gbuffer::corner_colors(mesh, None),
+    };
+    let material = crate::shading::Material::named("plastic").expect("a built-in material");
+    let params = crate::shading::ShadeParams::new(0.2, material, camera, glam::Mat3::IDENTITY);
+    let window = crate::tiles::Rect::whole(gb.width, gb.height);
+    let mut rows = vec![];
+    for (name, indirect) in
+        [("cpu trace: 4 paths a pixel, plastic", true), ("cpu trace: direct only, 4 paths", false)]
+    {
+        let trace = TraceParams { samples: BENCH_PATHS, shadows: true, indirect, seed: 0 };
+        let rays = crate::occlusion::RayFrame::for_paths(camera, 1, 0.2);
+        let scene =
+            cpu::Scene { bvh: &bvh, mesh, shading: &shading, map, lights: env.lights(), params, rays, trace };
+        let t = Instant::now();
+        let _ = cpu::trace(&scene, (gb, desc), window, &|_, _| {});
+        rows.push((name, t.elapsed()));
     }
     rows
 }

@@ -4,6 +4,7 @@
 
 use super::{Rng, TraceParams};
 use crate::analysis::Descriptor;
+use crate::color::luminance;
 use crate::engine::SurfaceShading;
 use crate::gbuffer::GBuffer;
 use crate::occlusion::bvh::{Bvh, Hit};
@@ -48,6 +49,21 @@ pub struct Scene<'a> {
     pub rays: RayFrame,
     /// The tracer's settings.
     pub trace: TraceParams,
+}
+
+/// Lights' unshadowed terms and directions at a point.
+type Shares = SmallVec<[(Vec3, Vec3); 64]>;
+
+/// A point's direct light from the lights: the visible lights with their own shadow ray
+/// (or, without shadows, all of them), and the rest, one of which a path picks.
+struct Lit {
+    own: Vec3,
+    /// The rest's luminance.
+    rest: f32,
+    /// The rest: unshadowed term and direction.
+    shares: Shares,
+    /// Where their shadow rays start (world space).
+    o: Vec3,
 }
 
 /// A point where light is gathered: world position (already off the surface), view-space
@@ -164,6 +180,11 @@ impl Scene<'_> {
             rd,
             rs,
         };
+        // The lights' terms and their own shadow rays are every path's at this point.
+        let lit = match self.params.material.kind {
+            Kind::Brdf => self.lit(&at, warp, lights),
+            _ => Lit { own: Vec3::ZERO, rest: 0.0, shares: Shares::new(), o: at.o },
+        };
         let (start, first, step) = self.rays.sequence(fx, fy);
         let k = self.rays.k;
         // The output pixel's paths: `step` supersamples of `per_texel` each.
@@ -176,7 +197,7 @@ impl Scene<'_> {
             // paths visit its lights in proportion, not by chance.
             let draws = ((index as f32 + rng.uniform()) / count, sample(start, index));
             *sum += match self.params.material.kind {
-                Kind::Brdf => self.first_bounce(&at, warp, lights, (draws, &mut rng)),
+                Kind::Brdf => self.first_bounce((&at, warp, &lit), lights, (draws, &mut rng)),
                 Kind::Mirror => self.mirror(&at, base, warp, &mut rng),
                 Kind::Glass => self.glass(&at, base, warp, &mut rng),
             };
@@ -184,8 +205,13 @@ impl Scene<'_> {
     }
 
     /// Direct light (warped, Eq. 2) and one indirect bounce (Eq. 1) at the first hit.
-    fn first_bounce(&self, at: &At, warp: Warp, lights: &[Light], (draws, rng): (Draws, &mut Rng)) -> Vec3 {
-        let direct = self.direct(at, warp, lights, draws);
+    fn first_bounce(
+        &self,
+        (at, warp, lit): (&At, Warp, &Lit),
+        lights: &[Light],
+        (draws, rng): (Draws, &mut Rng),
+    ) -> Vec3 {
+        let direct = self.direct(at, warp, lit, draws);
         if !self.trace.indirect {
             return direct;
         }
@@ -200,23 +226,29 @@ impl Scene<'_> {
         let there = At { o: q.o, below: q.point, n: q.n, e: -d, t: basis(q.n).0, rd, rs };
         // ρ ⟨n·ω⟩ / pdf, with pdf = ⟨n·ω⟩ / π.
         let weight = brdf::ashikhmin(&self.params.material, at.rd, at.rs, at.n, at.t, omega, at.e) * PI / nl;
-        direct + weight * self.direct(&there, Warp::none(), lights, (rng.uniform(), rng.uniform2()))
+        let lit = self.lit(&there, Warp::none(), lights);
+        direct + weight * self.direct(&there, Warp::none(), &lit, (rng.uniform(), rng.uniform2()))
     }
 
-    /// Eq. 2 at `at` with visibility: one light, picked by its unshadowed share, takes the
-    /// shadow ray; a uniform sky's diffuse lobe takes one cosine-weighted ray.
-    fn direct(&self, at: &At, warp: Warp, lights: &[Light], (pick, sky_ray): Draws) -> Vec3 {
-        let m = &self.params.material;
-        let ne = at.n.dot(at.e);
-        let mut out = Vec3::ZERO;
-        let rd = match self.params.sky {
+    /// Eq. 2 at `at` with visibility, for the lights `lit` there: the lights' share, and a
+    /// uniform sky's diffuse lobe by one cosine-weighted ray.
+    fn direct(&self, at: &At, warp: Warp, lit: &Lit, (pick, sky_ray): Draws) -> Vec3 {
+        let sky = match self.params.sky {
             Some(sky) if at.rd.max_element() > 0.0 => {
-                out += sky * self.sky_diffuse(at, warp, ne, sky_ray);
-                Vec3::ZERO
+                sky * self.sky_diffuse(at, warp, at.n.dot(at.e), sky_ray)
             }
-            _ => at.rd,
+            _ => Vec3::ZERO,
         };
-        let mut shares: SmallVec<[(Vec3, Vec3); 64]> = SmallVec::new();
+        sky + self.lights_light(lit, pick)
+    }
+
+    /// The lights at `at` (warped by `warp`): each one's unshadowed term of Eq. 2, and the
+    /// shadow rays of those with at least [`OWN_RAY`] of the luminance, whose visibility is
+    /// the same for every path from `at`. Under a uniform sky the lights carry only the
+    /// specular lobe.
+    fn lit(&self, at: &At, warp: Warp, lights: &[Light]) -> Lit {
+        let rd = if self.params.sky.is_some() { Vec3::ZERO } else { at.rd };
+        let mut shares = Shares::new();
         for light in lights {
             if at.n.dot(light.dir) <= 0.0 {
                 continue;
@@ -230,49 +262,49 @@ impl Scene<'_> {
             if at.n.dot(l) <= 0.0 {
                 continue;
             }
-            let f = brdf::ashikhmin(m, rd, at.rs, at.n, at.t, l, at.e)
+            let f = brdf::ashikhmin(&self.params.material, rd, at.rs, at.n, at.t, l, at.e)
                 * light.power
                 * warping::jacobian(local, warp.lam);
             shares.push((f, l));
         }
         if !self.trace.shadows {
-            return out + shares.iter().map(|s| s.0).sum::<Vec3>();
+            let all = shares.iter().map(|s| s.0).sum();
+            return Lit { own: all, rest: 0.0, shares: Shares::new(), o: at.o };
         }
-        out + self.shadowed(at.o, &shares, pick)
+        let total: f32 = shares.iter().map(|s| luminance(s.0)).sum();
+        let (mut own, mut rest) = (Vec3::ZERO, 0.0);
+        shares.retain(|&mut (f, l)| {
+            if luminance(f) < OWN_RAY * total {
+                rest += luminance(f).max(0.0);
+                return luminance(f) > 0.0;
+            }
+            if self.open(at.o, l) {
+                own += f;
+            }
+            false
+        });
+        Lit { own, rest, shares, o: at.o }
     }
 
-    /// Σ f_j V_j over lights' terms `shares` (f_j, direction) from world point `o`: a light
-    /// of at least [`OWN_RAY`] of the luminance takes its own shadow ray; one of the rest,
-    /// picked by its luminance, takes one ray for them all (f_k R / lum(f_k), R their
-    /// luminance). Unbiased, and a sun costs no noise: its shadow is exact.
-    fn shadowed(&self, o: Vec3, shares: &[(Vec3, Vec3)], pick: f32) -> Vec3 {
-        let lum = crate::color::luminance;
-        let total: f32 = shares.iter().map(|s| lum(s.0)).sum();
-        if total <= 0.0 {
-            return Vec3::ZERO;
-        }
-        let open = |l: Vec3| !self.bvh.occluded(o, self.rays.world_from_view * l, f32::INFINITY);
-        let own = |f: Vec3| lum(f) >= OWN_RAY * total;
-        let mut out = Vec3::ZERO;
-        let mut rest = 0.0;
-        for &(f, l) in shares {
-            match own(f) {
-                true if open(l) => out += f,
-                true => {}
-                false => rest += lum(f).max(0.0),
-            }
-        }
-        if rest <= 0.0 {
-            return out;
-        }
-        let mut pick = pick * rest;
-        for &(f, l) in shares.iter().filter(|s| !own(s.0) && lum(s.0) > 0.0) {
-            pick -= lum(f);
+    /// Whether the ray from world point `o` along view-space `l` leaves the mesh.
+    fn open(&self, o: Vec3, l: Vec3) -> bool {
+        !self.bvh.occluded(o, self.rays.world_from_view * l, f32::INFINITY)
+    }
+
+    /// The lights' light at a point for a path whose pick falls at `pick` ∈ [0, 1): the
+    /// visible own-ray lights, and one of the rest, picked by its luminance, standing for
+    /// them all (f_k R / lum(f_k)) if its shadow ray leaves the mesh. Unbiased, and a sun
+    /// costs no noise: its shadow is exact.
+    fn lights_light(&self, lit: &Lit, pick: f32) -> Vec3 {
+        let mut pick = pick * lit.rest;
+        for &(f, l) in &lit.shares {
+            pick -= luminance(f);
             if pick < 0.0 {
-                return out + if open(l) { f * (rest / lum(f)) } else { Vec3::ZERO };
+                return lit.own
+                    + if self.open(lit.o, l) { f * (lit.rest / luminance(f)) } else { Vec3::ZERO };
             }
         }
-        out
+        lit.own
     }
 
     /// The diffuse lobe under a uniform sky of radiance one, with visibility: closed form
