@@ -273,7 +273,7 @@ fn trace_stages(
         [("cpu trace: 4 paths a pixel, plastic", true), ("cpu trace: direct only, 4 paths", false)]
     {
         let trace = TraceParams { samples: BENCH_PATHS, shadows: true, indirect, seed: 0 };
-        let rays = crate::occlusion::RayFrame::for_paths(camera, 1, 0.2);
+        let rays = crate::occlusion::RayFrame::for_paths(camera, 1, 0.2, 0);
         let scene =
             cpu::Scene { bvh: &bvh, mesh, shading: &shading, map, lights: env.lights(), params, rays, trace };
         let t = Instant::now();

@@ -121,10 +121,11 @@ fn without_shadows_or_bounce_the_paths_give_the_real_time_image() {
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
 fn the_noise_falls_as_one_over_the_root_of_the_paths() {
-    // Two seeds give independent estimates: their difference has a spread of √2 σ/√N, so
-    // sixteen times the paths make it four times smaller. Without shadow rays the direct
-    // light is exact and the noise is the bounce's alone, plain Monte Carlo: 1/√N. With
-    // them, the light picks are stratified over a pixel's paths, which can only fall faster.
+    // Two seeds give independent estimates: their difference has a spread of √2 σ/√N for
+    // plain Monte Carlo, so sixteen times the paths make it four times smaller. The first
+    // bounce's light picks are stratified and its rays follow the pixel's R2 sequence, which
+    // can only make it fall faster; the bounce's own light picks are plain. Without shadow
+    // rays the direct light is exact and the noise is the bounce's alone.
     let e = &common::engines()[0];
     let s = settings(64, "studio", "diffuse", 0.4);
     let spread = |spp, shadows: bool| {
@@ -138,7 +139,8 @@ fn the_noise_falls_as_one_over_the_root_of_the_paths() {
     for shadows in [false, true] {
         let (few, many) = (spread(4, shadows), spread(64, shadows));
         let ratio = few / many;
-        let expected = if shadows { 3.2..12.0 } else { 3.2..5.0 };
+        eprintln!("shadows {shadows}: 4 paths {few}, 64 paths {many}, ratio {ratio}");
+        let expected = 3.2..16.0;
         assert!(many > 0.0, "shadows {shadows}: paths without noise");
         assert!(
             expected.contains(&ratio),

@@ -197,9 +197,9 @@ impl RayFrame {
     }
 
     /// The camera's rays for path tracing (`samples` and `reach` are the tracer's own):
-    /// `camera`'s frame supersampled `k` times, warp magnitude `alpha`.
-    pub fn for_paths(camera: &Camera, k: u32, alpha: f32) -> RayFrame {
-        RayFrame { alpha, ..RayFrame::new(camera, k, 1.0, &OcclusionParams::default(), 0.0) }
+    /// `camera`'s frame supersampled `k` times, warp magnitude `alpha`, sequences from `seed`.
+    pub fn for_paths(camera: &Camera, k: u32, alpha: f32, seed: u32) -> RayFrame {
+        RayFrame { alpha, seed, ..RayFrame::new(camera, k, 1.0, &OcclusionParams::default(), 0.0) }
     }
 
     /// The view-space point at linear depth `depth` through the centre of frame pixel (x, y).

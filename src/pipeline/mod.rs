@@ -909,7 +909,7 @@ impl RenderJob {
             map,
             lights: env.env.lights(),
             params: self.shade_params(env, alpha, &a.camera, a.window),
-            rays: RayFrame::for_paths(&a.camera, k, alpha),
+            rays: RayFrame::for_paths(&a.camera, k, alpha, trace.seed),
             trace,
         };
         let listener = engine.progress();

@@ -195,9 +195,11 @@ impl Scene<'_> {
             // The first bounce's light pick is stratified over the output pixel's paths and
             // its sky ray follows the pixel's R2 sequence (the occlusion stage's): a pixel's
             // paths visit its lights in proportion, not by chance.
+            // The bounce's direction too, on the sequence from another start.
             let draws = ((index as f32 + rng.uniform()) / count, sample(start, index));
+            let bounce = sample(start.map(crate::occlusion::hash), index);
             *sum += match self.params.material.kind {
-                Kind::Brdf => self.first_bounce((&at, warp, &lit), lights, (draws, &mut rng)),
+                Kind::Brdf => self.first_bounce((&at, warp, &lit), lights, (draws, bounce, &mut rng)),
                 Kind::Mirror => self.mirror(&at, base, warp, &mut rng),
                 Kind::Glass => self.glass(&at, base, warp, &mut rng),
             };
@@ -209,13 +211,13 @@ impl Scene<'_> {
         &self,
         (at, warp, lit): (&At, Warp, &Lit),
         lights: &[Light],
-        (draws, rng): (Draws, &mut Rng),
+        (draws, bounce, rng): (Draws, Vec2, &mut Rng),
     ) -> Vec3 {
         let direct = self.direct(at, warp, lit, draws);
         if !self.trace.indirect {
             return direct;
         }
-        let omega = cosine_dir(at.n, rng.uniform2());
+        let omega = cosine_dir(at.n, bounce);
         let d = warp.forward(omega);
         let nl = at.n.dot(omega);
         if at.n.dot(d) <= 0.0 || nl <= 0.0 {
