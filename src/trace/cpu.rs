@@ -217,19 +217,40 @@ impl Scene<'_> {
         if !self.trace.indirect {
             return direct;
         }
-        let omega = cosine_dir(at.n, bounce);
+        let Some((omega, weight)) = self.bounce(at, bounce, rng.uniform()) else { return direct };
         let d = warp.forward(omega);
-        let nl = at.n.dot(omega);
-        if at.n.dot(d) <= 0.0 || nl <= 0.0 {
+        if at.n.dot(d) <= 0.0 {
             return direct;
         }
         let Some((q, _)) = self.hit(at.o, d) else { return direct };
         let (rd, rs) = self.params.material.reflectances(q.base);
         let there = At { o: q.o, below: q.point, n: q.n, e: -d, t: basis(q.n).0, rd, rs };
-        // ρ ⟨n·ω⟩ / pdf, with pdf = ⟨n·ω⟩ / π.
-        let weight = brdf::ashikhmin(&self.params.material, at.rd, at.rs, at.n, at.t, omega, at.e) * PI / nl;
         let lit = self.lit(&there, Warp::none(), lights);
         direct + weight * self.direct(&there, Warp::none(), &lit, (rng.uniform(), rng.uniform2()))
+    }
+
+    /// The bounce's direction ω at `at` from u ∈ [0, 1)² and its weight ρ ⟨n·ω⟩ / pdf(ω):
+    /// from the cosine or, picked by `lobe` in proportion to the lobes' reflectances, from
+    /// the specular lobe, the pdf their mixture (one-sample balance heuristic). Sharp lobes
+    /// cosine-sampled alone made fireflies where a bounce met sunlit faces.
+    fn bounce(&self, at: &At, u: Vec2, lobe: f32) -> Option<(Vec3, Vec3)> {
+        let m = &self.params.material;
+        let (diffuse, specular) = (luminance(at.rd * (Vec3::ONE - at.rs)), luminance(at.rs));
+        let p_spec = if specular > 0.0 { specular / (specular + diffuse) } else { 0.0 };
+        let omega = match lobe < p_spec {
+            true => brdf::sample_specular(m, at.n, at.t, at.e, u)?,
+            false => cosine_dir(at.n, u),
+        };
+        let nl = at.n.dot(omega);
+        if nl <= 0.0 {
+            return None;
+        }
+        let mut pdf = (1.0 - p_spec) * nl / PI;
+        if p_spec > 0.0 {
+            pdf += p_spec * brdf::specular_pdf(m, at.n, at.t, at.e, omega);
+        }
+        let f = brdf::ashikhmin(m, at.rd, at.rs, at.n, at.t, omega, at.e);
+        (pdf > 0.0).then(|| (omega, f / pdf))
     }
 
     /// Eq. 2 at `at` with visibility, for the lights `lit` there: the lights' share, and a
