@@ -25,6 +25,13 @@ done
 # Ambient occlusion (Figure 9, diffuse): plain | warped, as --compare lays them out.
 lw render tests/data/cow.obj --style occlusion --compare -o "$out/occlusion-cow.png" --size $size --azimuth 60 --elevation 10 --background white
 lw render tests/data/fandisk.obj --style occlusion --compare -o "$out/occlusion-fandisk.png" --size $size --azimuth 40 --elevation 25 --background white
+# Path tracing (Section 6.1): unwarped | warped with shadows and a bounce; glass, real time | traced.
+lw render tests/data/fandisk.obj --env sky --material glossy --alpha 0.6 --trace --spp 256 --compare -o "$out/trace-fandisk.png" --size $size --azimuth 40 --elevation 25 --background white
+glass=(tests/data/bunny.obj --material glass --env tests/data/courtyard_small.hdr --alpha 0.3 --size 360x360 --background white)
+lw render "${glass[@]}" -o "$out/.glass-real-time.png"
+lw render "${glass[@]}" --trace --spp 256 -o "$out/.glass-traced.png"
+convert "$out/.glass-real-time.png" "$out/.glass-traced.png" +append "$out/trace-glass.png"
+rm "$out/.glass-real-time.png" "$out/.glass-traced.png"
 # Curvature quantities with their legends; hatching; directions with strokes over them.
 for q in mean gaussian max min shape-index curvedness directions; do
   lw curvature -o "$out/quantity-$q.png" --size 400x300 --quantity "$q" --legend --background white
