@@ -136,7 +136,7 @@ impl Colormap {
         let u = match self.kind {
             MapKind::Diverging => (t.clamp(-1.0, 1.0) + 1.0) * 0.5,
             MapKind::Sequential => t.clamp(0.0, 1.0),
-            MapKind::Cyclic => t.rem_euclid(1.0),
+            MapKind::Cyclic => t - crate::math::floor_fast(t),
         };
         match self.points {
             Points::LinearRgb(p) => lerp_stops(p, u, |c| c),
@@ -156,6 +156,8 @@ pub struct Lut {
     kind: MapKind,
     colour: Vec<[f32; 3]>,
     grey: Vec<[f32; 3]>,
+    /// `colour` in sRGB8: a pixel at full strength without ink is one copy.
+    srgb8: Vec<[u8; 3]>,
 }
 
 const LUT_SIZE: usize = 1024;
@@ -171,22 +173,32 @@ impl Lut {
         let colour: Vec<[f32; 3]> = (0..LUT_SIZE).map(|k| map.sample(at(k))).collect();
         let grey =
             colour.iter().map(|c| oklab_to_linear_srgb([linear_srgb_to_oklab(*c)[0], 0.0, 0.0])).collect();
-        Lut { kind: map.kind, colour, grey }
+        let srgb8 = colour.iter().map(|c| c.map(crate::color::to_srgb8_fast)).collect();
+        Lut { kind: map.kind, colour, grey, srgb8 }
+    }
+
+    /// sRGB8 at `t`, at full strength: what [`Lut::get`] with strength 1 gives, encoded.
+    pub fn get_srgb8(&self, t: f32) -> [u8; 3] {
+        self.srgb8[self.index(t)]
     }
 
     fn index(&self, t: f32) -> usize {
         let u = match self.kind {
             MapKind::Diverging => (t.clamp(-1.0, 1.0) + 1.0) * 0.5,
             MapKind::Sequential => t.clamp(0.0, 1.0),
-            MapKind::Cyclic => t.rem_euclid(1.0),
+            MapKind::Cyclic => t - crate::math::floor_fast(t),
         };
-        // NaN (no value) lands on the first entry rather than out of bounds.
-        ((u * (LUT_SIZE - 1) as f32).round() as usize).min(LUT_SIZE - 1)
+        // NaN (no value) lands on the first entry rather than out of bounds; u ≥ 0, so
+        // adding a half rounds (`round` is a libm call here, a third of the view's time).
+        ((u * (LUT_SIZE - 1) as f32 + 0.5) as usize).min(LUT_SIZE - 1)
     }
 
     /// Linear RGB at `t`, faded towards its grey by `1 - strength`.
     pub fn get(&self, t: f32, strength: f32) -> [f32; 3] {
         let k = self.index(t);
+        if strength == 1.0 {
+            return self.colour[k];
+        }
         let (c, g) = (self.colour[k], self.grey[k]);
         std::array::from_fn(|i| g[i] + (c[i] - g[i]) * strength)
     }

@@ -75,6 +75,13 @@ fn surface(desc: &Descriptor, i: usize, style: &CurvatureStyle, lut: &Lut) -> [f
     lut.get(q.position(q.value(desc, i), style.range), q.strength(desc, i, style.range))
 }
 
+/// The map position of pixel `i` where the quantity shows at full strength (all but the
+/// directions, which fade with the curvedness).
+fn full_strength(desc: &Descriptor, i: usize, style: &CurvatureStyle) -> Option<f32> {
+    let q = style.quantity;
+    (!matches!(q, Quantity::None | Quantity::Directions)).then(|| q.position(q.value(desc, i), style.range))
+}
+
 /// Renders the curvature view. `supersample` is how many pixels of `desc` make one output
 /// pixel along each axis: lines are widened to match, so they keep their width on output.
 pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> RgbaImage {
@@ -83,21 +90,42 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
     let lut = Lut::new(&style.colormap());
     let mut img = RgbaImage::new(desc.width, desc.height);
     let row = desc.width as usize * 4;
-    img.par_chunks_mut(row).enumerate().for_each(|(y, pixels)| {
-        for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
-            let i = y * desc.width as usize + x;
-            let rgba = if !gb.covered(i) {
-                style.background.rgba()
-            } else {
-                let mut c = surface(desc, i, style, &lut);
-                if let Some(ink) = &ink {
-                    c = c.map(|v| v * (1.0 - ink[i]));
-                }
-                [to_srgb8_fast(c[0]), to_srgb8_fast(c[1]), to_srgb8_fast(c[2]), 255]
-            };
-            px.copy_from_slice(&rgba);
-        }
-    });
+    let w = desc.width as usize;
+    // Per row: the pixels a table gives whole, then the rest's linear colours encoded in one
+    // tight loop (which vectorizes, unlike a conversion inside the branches).
+    img.par_chunks_mut(row).enumerate().for_each_init(
+        || (vec![0.0f32; 3 * w], vec![0u8; 3 * w], vec![false; w]),
+        |(linear, encoded, pending), (y, pixels)| {
+            pending.fill(false);
+            for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
+                let i = y * w + x;
+                let inked = ink.as_ref().is_some_and(|ink| ink[i] > 0.0);
+                let rgba = if !gb.covered(i) {
+                    style.background.rgba()
+                } else if style.quantity == Quantity::None && !inked {
+                    [255; 4] // paper white
+                } else if let (false, Some(t)) = (inked, full_strength(desc, i, style)) {
+                    let [r, g, b] = lut.get_srgb8(t);
+                    [r, g, b, 255]
+                } else {
+                    let fade = 1.0 - ink.as_ref().map_or(0.0, |ink| ink[i]);
+                    let c = surface(desc, i, style, &lut).map(|v| v * fade);
+                    linear[3 * x..3 * x + 3].copy_from_slice(&c);
+                    pending[x] = true;
+                    continue;
+                };
+                px.copy_from_slice(&rgba);
+            }
+            if !pending.contains(&true) {
+                return;
+            }
+            encoded.iter_mut().zip(linear.iter()).for_each(|(e, v)| *e = to_srgb8_fast(*v));
+            for (x, px) in pixels.chunks_exact_mut(4).enumerate().filter(|(x, _)| pending[*x]) {
+                px[..3].copy_from_slice(&encoded[3 * x..3 * x + 3]);
+                px[3] = 255;
+            }
+        },
+    );
     img
 }
 
@@ -127,23 +155,30 @@ pub fn legend(style: &CurvatureStyle, (w, h): (u32, u32)) -> Option<Legend> {
         .then(|| Legend::layout(w, h, style.quantity, style.colormap(), style.range))
 }
 
-/// max(ws, wc), dilated by a square of `radius` pixels.
+/// max(ws, wc), dilated by a square of `radius` pixels: a running maximum along rows, then
+/// along columns (a square's maximum is separable), rows in parallel.
 fn ink(desc: &Descriptor, radius: i32) -> Vec<f32> {
-    let (w, h) = (desc.width as i32, desc.height as i32);
-    let weight = |i: usize| desc.ws(i).max(desc.wc(i));
-    (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            let mut m = 0.0f32;
-            for dy in -radius..=radius {
-                for dx in -radius..=radius {
-                    let (xx, yy) = (x + dx, y + dy);
-                    if xx >= 0 && yy >= 0 && xx < w && yy < h {
-                        m = m.max(weight((yy * w + xx) as usize));
-                    }
-                }
+    use rayon::prelude::*;
+    let (w, h) = (desc.width as usize, desc.height as usize);
+    let r = radius.max(0) as usize;
+    let mut rows = vec![0.0f32; w * h];
+    rows.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
+        for (x, m) in row.iter_mut().enumerate() {
+            let span = x.saturating_sub(r)..(x + r + 1).min(w);
+            *m = span.map(|xx| desc.ws(y * w + xx).max(desc.wc(y * w + xx))).fold(0.0, f32::max);
+        }
+    });
+    if r == 0 {
+        return rows;
+    }
+    let mut out = vec![0.0f32; w * h];
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
+        let span = y.saturating_sub(r)..(y + r + 1).min(h);
+        for yy in span {
+            for (m, v) in row.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                *m = m.max(*v);
             }
-            m
-        })
-        .collect()
+        }
+    });
+    out
 }

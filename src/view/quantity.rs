@@ -151,7 +151,14 @@ pub fn curvedness(ku: f32, kv: f32) -> f32 {
 /// The angle of u from the picture's x axis, counter-clockwise on screen, in [0°, 180°).
 fn direction_degrees(desc: &Descriptor, i: usize) -> f32 {
     let u = desc.u(i);
-    u.y.atan2(u.x).to_degrees().rem_euclid(180.0)
+    // Folded by hand: `rem_euclid` is a libm fmodf call, the view's largest cost here.
+    let a = crate::math::atan2_fast(u.y, u.x).to_degrees();
+    let a = if a < 0.0 { a + 180.0 } else { a };
+    if a >= 180.0 {
+        a - 180.0
+    } else {
+        a
+    }
 }
 
 #[cfg(test)]
