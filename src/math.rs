@@ -57,8 +57,9 @@ pub fn cbrt_fast(x: f32) -> f32 {
     y
 }
 
-/// atan2(y, x) in [−π, π] by Abramowitz and Stegun's polynomial 4.4.47 for atan on [0, 1]
-/// (error 1e-5 rad) after folding into the first octant: several times cheaper than libm's.
+/// atan2(y, x) in [−π, π] by Abramowitz and Stegun's polynomial 4.4.49 for atan on [0, 1]
+/// (error 2e-8) after folding into the first octant (about 1e-6 rad in f32): several times
+/// cheaper than libm's.
 #[inline(always)]
 pub fn atan2_fast(y: f32, x: f32) -> f32 {
     let (ax, ay) = (x.abs(), y.abs());
@@ -71,7 +72,7 @@ pub fn atan2_fast(y: f32, x: f32) -> f32 {
     let poly = [
         -0.333_331_45,
         0.199_935_51,
-        -0.142_088_99,
+        -0.142_089,
         0.106_562_64,
         -0.075_289_64,
         0.042_909_61,
@@ -93,7 +94,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn atan2_fast_is_within_2e_5() {
+    fn atan2_fast_is_within_2e_6() {
         let mut worst = 0.0f32;
         for i in 0..=20_000 {
             let phi = -std::f32::consts::PI + std::f32::consts::TAU * i as f32 / 20_000.0;
@@ -104,7 +105,7 @@ mod tests {
                 worst = worst.max(d.min((d - std::f32::consts::TAU).abs()));
             }
         }
-        assert!(worst < 2e-5, "absolute error {worst}");
+        assert!(worst < 2e-6, "absolute error {worst}");
     }
 
     /// Points spread over [lo, hi].
@@ -129,7 +130,7 @@ mod tests {
     #[test]
     fn tanh_fast_is_within_2e_6() {
         let worst = over(-20.0, 20.0).map(|x| (tanh_fast(x) - x.tanh()).abs()).fold(0.0, f32::max);
-        assert!(worst < 2e-5, "absolute error {worst}");
+        assert!(worst < 2e-6, "absolute error {worst}");
     }
 
     #[test]
