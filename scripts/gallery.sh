@@ -19,7 +19,7 @@ lw lines tests/data/fandisk.obj -o "$out/fandisk-lines.svg" --size $size --azimu
 lw curvature --normals tests/data/normalmaps/check_normal_sphere.exr -o "$out/normals-sphere.png" --supersample 1 --background white
 lw curvature --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile.png" --supersample 1
 lw render --normals tests/data/normalmaps/tile_0000.webp -o "$out/normals-tile-render.png" --supersample 1 --env tests/data/courtyard_small.hdr --material glossy --compare
-for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch technical occlusion; do
+for style in cartoon exaggerated glossy diffuse curvature ink chrome hatch technical occlusion directions; do
   lw render --style "$style" -o "$out/style-$style.png" --size 320x240 --background white
 done
 # Ambient occlusion (Figure 9, diffuse): plain | warped, as --compare lays them out.
@@ -40,6 +40,8 @@ lw curvature --map blue-orange --quantity shape-index --legend -o "$out/quantity
 lw curvature --style hatch -o "$out/hatch-bunny.png" --size 480x360
 lw curvature tests/data/fandisk.obj --style hatch -o "$out/hatch-fandisk.png" --size 480x360 --azimuth 40 --elevation 25
 lw curvature --quantity directions --hatch u --hatch-spacing 8 -o "$out/directions-strokes.png" --size 480x360 --background white
+lw curvature tests/data/fandisk.obj --style directions -o "$out/directions-lic-fandisk.png" --size $size --azimuth 40 --elevation 25
+lw curvature --style directions -o "$out/directions-lic-bunny.png" --size $size
 # Hard surfaces as exporters split them: a flat-shaded L bracket (PLY, one normal per face)
 # in every preset, and a glTF box with its node transform.
 for style in cartoon exaggerated glossy diffuse curvature ink chrome; do

@@ -190,10 +190,13 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
         .map(|(name, quantity)| {
             let style = curvature::CurvatureStyle { quantity, lines: false, ..Default::default() };
             let t = Instant::now();
-            let _ = curvature::render(desc, gb, &style, 1);
+            let _ = curvature::render(desc, gb, &style, (1, (0, 0)));
             (name, t.elapsed())
         })
         .collect();
+    let t = Instant::now();
+    let _ = crate::view::lic::factors(desc, gb, 8.0, (1, (0, 0)));
+    rows.push(("cpu view.lic: streaks along u", t.elapsed()));
     let t = Instant::now();
     let params = hatch::HatchParams { which: Hatch::U, spacing: 6.0, range: 8.0 };
     let strokes = hatch::trace(desc, gb, &params, 1);

@@ -22,6 +22,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("hatch", include_str!("../styles/hatch.toml")),
     ("technical", include_str!("../styles/technical.toml")),
     ("occlusion", include_str!("../styles/occlusion.toml")),
+    ("directions", include_str!("../styles/directions.toml")),
 ];
 
 /// The verb a style runs under `typed`: a `render` with a preset for another verb

@@ -73,6 +73,46 @@ fn a_saddle_seen_from_above_has_shape_index_zero() {
 }
 
 #[test]
+fn streaks_run_around_a_cylinder_and_tiles_draw_the_same_noise() {
+    // Line integral convolution along u, which runs around the axis (x): neighbours along
+    // a streak are alike, neighbours across it are not.
+    let r = 180.0;
+    let gb = cylinder(r);
+    let d = descriptor(&gb);
+    let style =
+        curvature::CurvatureStyle { quantity: Quantity::None, lines: false, lic: true, ..Default::default() };
+    let img = curvature::render(&d, &gb, &style, (1, (0, 0)));
+    let lum = |x: u32, y: u32| img.get_pixel(x, y).0[1] as f32;
+    let (mut along, mut across) = (0.0, 0.0);
+    let c = N / 2;
+    for y in c - 150..c + 150 {
+        for x in c - 100..c + 100 {
+            along += (lum(x + 1, y) - lum(x, y)).abs();
+            across += (lum(x, y + 1) - lum(x, y)).abs();
+        }
+    }
+    assert!(across > 1000.0 * 20.0, "no streaks: {across} across");
+    assert!(along < 0.25 * across, "differences along the streaks {along}, across {across}");
+    // Without the option the same surface is plain white: the streaks are the option's.
+    let plain = curvature::render(&d, &gb, &curvature::CurvatureStyle { lic: false, ..style }, (1, (0, 0)));
+    assert!(plain.pixels().filter(|p| p.0[3] == 255).all(|p| p.0 == [255; 4]));
+    // The noise is the frame's: a window's pixels are the frame's.
+    let (x0, y0) = (200, 180);
+    let window = GBuffer::from_fn(N, N, PIXEL_UNITS, |p| {
+        let q = p + Vec2::new(x0 as f32, -(y0 as f32));
+        let z2 = r * r - q.x * q.x;
+        (z2 > 0.0).then(|| (Vec3::new(q.x, 0.0, z2.sqrt()), 2.0 * r - z2.sqrt()))
+    });
+    let shifted = curvature::render(&descriptor(&window), &window, &style, (1, (x0, y0)));
+    let inner = |x: u32, y: u32| (shifted.get_pixel(x - x0, y - y0).0, img.get_pixel(x, y).0);
+    let same = (c..c + 40).flat_map(|y| (c..c + 40).map(move |x| (x, y))).filter(|&(x, y)| {
+        let (a, b) = inner(x, y);
+        a == b
+    });
+    assert!(same.count() > 1500, "a window's streaks differ from the frame's");
+}
+
+#[test]
 fn hatching_runs_around_a_cylinder_at_the_asked_spacing() {
     let r = 180.0;
     let gb = cylinder(r);
@@ -125,7 +165,7 @@ fn legend_ticks_show_the_map_at_their_values() {
         let map = Colormap::default_for(quantity.map_kind());
         let mut style = curvature::CurvatureStyle { quantity, legend: true, ..Default::default() };
         style.map = Some(map);
-        let picture = curvature::render(&d, &gb, &style, 1);
+        let picture = curvature::render(&d, &gb, &style, (1, (0, 0)));
         let decor = curvature::decor(&d, &gb, &style, 1);
         let legend: &Legend = decor.legend.as_ref().expect("a legend");
         let painted = decor.over(picture);

@@ -768,8 +768,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
         let bytes = v.size.0 as u64 * v.size.1 as u64 * RAW_BYTES_PER_PIXEL;
         crate::files::check_budget(v.size, bytes, "the raw channels")?;
     }
-    // The view's ink is dilated by half a pixel's samples.
-    let plan = v.plan(engine, k, v.halo(k, extras, k / 2), 0)?;
+    let plan = v.plan(engine, k, v.halo(k, extras, curvature::reach(&style, k)), 0)?;
     // Hatching follows the whole frame's field: tiles gather it (where the frame is cut).
     let frame_size = (v.size.0 * k, v.size.1 * k);
     let mut hatch = match (curvature::hatching(&style), plan.is_whole()) {
@@ -783,7 +782,9 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let mut picture = RgbaImage::new(v.size.0, v.size.1);
     let mut decor = Decor { hatching: vec![], legend: curvature::legend(&style, v.size) };
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
-        let window = t.time("view", || view::downsample(&curvature::render(&a.desc, &a.gb, &style, k), k));
+        let window = t.time("view", || {
+            view::downsample(&curvature::render(&a.desc, &a.gb, &style, (k, (a.window.x, a.window.y))), k)
+        });
         tiled::paste_picture(&mut picture, &tile.core, &tiled::core_of(&window, &a.window, k, &tile.core));
         match &mut hatch {
             Some((_, parts)) => {

@@ -224,6 +224,7 @@ settings! {
         hatch: Hatch = Hatch::None; "hatch", "Hatching along principal directions: none, u (across the largest curvature), v (the other) or both";
         hatch_spacing: f32 = 6.0, 2 ..= 200; "hatch-spacing", "Distance between hatching strokes, output pixels";
         no_lines: bool = false; "no-lines", "No black silhouettes and creases";
+        lic: bool = false; "lic", "Streaks along the principal direction u over the colours (line integral convolution; with --quantity directions, a flow picture)";
     }
 }
 
@@ -483,6 +484,7 @@ impl Settings {
             legend: c.legend,
             hatch: c.hatch,
             hatch_spacing: c.hatch_spacing,
+            lic: c.lic,
         }
     }
 }

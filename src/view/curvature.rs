@@ -50,6 +50,8 @@ pub struct CurvatureStyle {
     pub hatch: Hatch,
     /// Distance between hatching strokes, output pixels.
     pub hatch_spacing: f32,
+    /// Streaks of line integral convolution along u over the colours ([`crate::view::lic`]).
+    pub lic: bool,
 }
 
 impl Default for CurvatureStyle {
@@ -83,10 +85,17 @@ fn full_strength(desc: &Descriptor, i: usize, style: &CurvatureStyle) -> Option<
 }
 
 /// Renders the curvature view. `supersample` is how many pixels of `desc` make one output
-/// pixel along each axis: lines are widened to match, so they keep their width on output.
-pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersample: u32) -> RgbaImage {
+/// pixel along each axis: lines are widened to match, so they keep their width on output;
+/// `origin` is where `desc`'s window starts in the frame (the streaks' noise is the frame's).
+pub fn render(
+    desc: &Descriptor,
+    gb: &GBuffer,
+    style: &CurvatureStyle,
+    (supersample, origin): (u32, (u32, u32)),
+) -> RgbaImage {
     use rayon::prelude::*;
     let ink = if style.lines { Some(ink(desc, supersample as i32 / 2)) } else { None };
+    let streaks = style.lic.then(|| crate::view::lic::factors(desc, gb, style.range, (supersample, origin)));
     let lut = Lut::new(&style.colormap());
     let mut img = RgbaImage::new(desc.width, desc.height);
     let row = desc.width as usize * 4;
@@ -99,7 +108,7 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
             pending.fill(false);
             for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
                 let i = y * w + x;
-                let inked = ink.as_ref().is_some_and(|ink| ink[i] > 0.0);
+                let inked = ink.as_ref().is_some_and(|ink| ink[i] > 0.0) || streaks.is_some();
                 let rgba = if !gb.covered(i) {
                     style.background.rgba()
                 } else if style.quantity == Quantity::None && !inked {
@@ -109,7 +118,8 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
                     [r, g, b, 255]
                 } else {
                     let fade = 1.0 - ink.as_ref().map_or(0.0, |ink| ink[i]);
-                    let c = surface(desc, i, style, &lut).map(|v| v * fade);
+                    let streak = streaks.as_ref().map_or(1.0, |s| s[i]);
+                    let c = surface(desc, i, style, &lut).map(|v| (v * streak).min(1.0) * fade);
                     linear[3 * x..3 * x + 3].copy_from_slice(&c);
                     pending[x] = true;
                     continue;
@@ -127,6 +137,17 @@ pub fn render(desc: &Descriptor, gb: &GBuffer, style: &CurvatureStyle, supersamp
         },
     );
     img
+}
+
+/// How far beyond a window's pixels the view reads, frame pixels of a view supersampled
+/// `k` times: the ink's dilation, and the streaks' streamlines.
+pub fn reach(style: &CurvatureStyle, k: u32) -> u32 {
+    let ink = k / 2;
+    if style.lic {
+        ink.max(crate::view::lic::reach(k))
+    } else {
+        ink
+    }
 }
 
 /// The hatching and legend the style asks for, at the output size (`desc` is `supersample`

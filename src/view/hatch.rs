@@ -107,7 +107,7 @@ impl HatchParts {
 
 /// Per pixel: the doubled-angle direction of largest |κ| (zero where undefined), whether a
 /// stroke may pass, and the tone.
-struct Field {
+pub(crate) struct Field {
     width: usize,
     height: usize,
     doubled: Vec<Vec2>,
@@ -118,7 +118,7 @@ struct Field {
 
 impl Field {
     /// Each pixel's (doubled direction, open, tone, strength).
-    fn values(desc: &Descriptor, gb: &GBuffer, range: f32) -> Vec<(Vec2, bool, f32, f32)> {
+    pub(crate) fn values(desc: &Descriptor, gb: &GBuffer, range: f32) -> Vec<(Vec2, bool, f32, f32)> {
         use rayon::prelude::*;
         let light = LIGHT.normalize();
         let texel = |i: usize| {

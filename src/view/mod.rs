@@ -5,6 +5,7 @@ pub mod colormap;
 pub mod curvature;
 pub mod hatch;
 pub mod legend;
+pub mod lic;
 pub mod quantity;
 pub mod shaded;
 
