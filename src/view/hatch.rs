@@ -184,17 +184,8 @@ impl Field {
             );
             sum += self.doubled[y as usize * self.width + x as usize] * w;
         }
-        let len = sum.length();
-        if len < 0.05 {
-            return None;
-        }
-        // The half angle of (cos 2θ, sin 2θ): cos θ = √((1 + cos 2θ)/2), sin θ with sin 2θ's sign.
-        let c = sum.x / len;
-        let mut d =
-            Vec2::new((0.5 * (1.0 + c)).max(0.0).sqrt(), (0.5 * (1.0 - c)).max(0.0).sqrt().copysign(sum.y));
-        if across {
-            d = d.perp();
-        }
+        let d = axial(sum, Vec2::X)?;
+        let d = if across { d.perp() } else { d };
         Some(if d.dot(heading) < 0.0 { -d } else { d })
     }
 
@@ -207,6 +198,21 @@ impl Field {
         let points: Vec<Vec2> = line.into_iter().map(|p| p / k as f32).collect();
         HatchStroke { points: crate::lines::extract::simplify(&points, false, 0.1), width }
     }
+}
+
+/// The unit direction of the doubled angle `doubled` (cos 2θ, sin 2θ, scaled by how
+/// defined it is), with the sign nearest `heading`; `None` where it is too weak to follow
+/// (under 0.05).
+pub(crate) fn axial(doubled: Vec2, heading: Vec2) -> Option<Vec2> {
+    let len = doubled.length();
+    if len < 0.05 {
+        return None;
+    }
+    // The half angle: cos θ = √((1 + cos 2θ)/2), sin θ with sin 2θ's sign.
+    let c = doubled.x / len;
+    let d =
+        Vec2::new((0.5 * (1.0 + c)).max(0.0).sqrt(), (0.5 * (1.0 - c)).max(0.0).sqrt().copysign(doubled.y));
+    Some(if d.dot(heading) < 0.0 { -d } else { d })
 }
 
 /// A box blur of `radius` along rows (or columns, `vertical`), by running sums; columns

@@ -8,7 +8,7 @@
 use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
 use crate::occlusion::hash;
-use crate::view::hatch::Field;
+use crate::view::hatch::{axial, Field};
 use glam::Vec2;
 
 /// How far a streamline runs each way, output pixels.
@@ -32,7 +32,7 @@ pub fn factors(desc: &Descriptor, gb: &GBuffer, range: f32, (k, origin): (u32, (
     let (w, h) = (desc.width as usize, desc.height as usize);
     let noise = |j: usize| {
         let (x, y) = ((j % w) as u32 + origin.0, (j / w) as u32 + origin.1);
-        (hash(x / k ^ hash(y / k)) >> 8) as f32 * (1.0 / 16_777_216.0)
+        (hash((x / k) ^ hash(y / k)) >> 8) as f32 * (1.0 / 16_777_216.0)
     };
     let step = k as f32 / STEPS_PER_PIXEL;
     let steps = (LENGTH * STEPS_PER_PIXEL).round() as usize;
@@ -40,27 +40,11 @@ pub fn factors(desc: &Descriptor, gb: &GBuffer, range: f32, (k, origin): (u32, (
         let (x, y) = (p.x.floor(), p.y.floor());
         (x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
     };
-    // The unit direction of a doubled angle, with the sign nearest `heading`.
-    let direction = |doubled: Vec2, heading: Vec2| {
-        let len = doubled.length();
-        (len >= 0.05).then(|| {
-            let c = doubled.x / len;
-            let d = Vec2::new(
-                (0.5 * (1.0 + c)).max(0.0).sqrt(),
-                (0.5 * (1.0 - c)).max(0.0).sqrt().copysign(doubled.y),
-            );
-            if d.dot(heading) < 0.0 {
-                -d
-            } else {
-                d
-            }
-        })
-    };
     (0..w * h)
         .into_par_iter()
         .map(|i| {
             let (doubled, open, _, strength) = values[i];
-            let Some(start) = direction(doubled, Vec2::X).filter(|_| open) else { return 1.0 };
+            let Some(start) = axial(doubled, Vec2::X).filter(|_| open) else { return 1.0 };
             let centre = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
             let (mut sum, mut count) = (noise(i), 1.0f32);
             for sign in [1.0, -1.0] {
@@ -68,7 +52,7 @@ pub fn factors(desc: &Descriptor, gb: &GBuffer, range: f32, (k, origin): (u32, (
                 for _ in 0..steps {
                     p += heading * step;
                     let Some(j) = index(p).filter(|&j| values[j].1) else { break };
-                    let Some(d) = direction(values[j].0, heading) else { break };
+                    let Some(d) = axial(values[j].0, heading) else { break };
                     heading = d;
                     sum += noise(j);
                     count += 1.0;
