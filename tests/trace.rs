@@ -179,6 +179,21 @@ fn a_mirror_sphere_traced_is_the_real_time_mirror() {
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
+fn glass_traces_alike_whichever_way_its_triangles_wind() {
+    // Inside and outside are the path's state, not the winding: a sphere whose faces are
+    // all turned (as careless exporters write them) refracts the same.
+    let e = &common::engines()[0];
+    let s = traced(&settings(64, "sky", "glass", 0.3), 8, 1);
+    let mut turned = lightwarp::scene::procedural::uv_sphere(Vec3::ZERO, 1.0, 48, 96);
+    turned.faces.iter_mut().for_each(|f| f.swap(1, 2));
+    let (a, b) = (radiance(e, &s, &sphere()), radiance(e, &s, &Input::MeshData(Arc::new(turned))));
+    let (mean, rms, n) = compare(&a, &b);
+    assert!(n > 2000, "the sphere is in the picture ({n} pixels)");
+    assert!(rms < 1e-3 * mean.max(1e-3), "{rms} apart (mean {mean})");
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
 fn tracing_is_refused_by_name_where_it_cannot_run() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.png");

@@ -192,7 +192,7 @@ settings! {
     trace: TraceSettings {
         enabled: bool = false; "trace", "Path trace: the lights with shadows along their warped directions (Eq. 2), one indirect bounce by Eq. 1 (warped at the first bounce only), mirror and glass paths through the mesh";
         samples: u32 = 64, 1 ..= 65536; "spp", "Paths per output pixel with --trace, spread over its supersamples (at least one each)";
-        no_shadows: bool = false; "no-shadows", "Trace without shadow rays (with --no-indirect: the real-time image, by sampling)";
+        no_shadows: bool = false; "no-shadows", "Trace without shadow rays (meant with --no-indirect: then the real-time image, by sampling)";
         no_indirect: bool = false; "no-indirect", "Trace without the indirect bounce";
     }
     /// Contrast (Eq. 3) and cartoon quantization (Winnemöller et al. 2006).

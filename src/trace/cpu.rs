@@ -187,16 +187,16 @@ impl Scene<'_> {
         };
         let (start, first, step) = self.rays.sequence(fx, fy);
         let k = self.rays.k;
-        // The output pixel's paths: `step` supersamples of `per_texel` each.
-        let count = (self.trace.per_texel(k) * step) as f32;
+        let count = self.trace.per_texel(k) as f32;
         for p in range {
             let index = first + p * step;
             let mut rng = Rng::new((fx / k, fy / k), index, self.trace.seed);
-            // The first bounce's light pick is stratified over the output pixel's paths and
-            // its sky ray follows the pixel's R2 sequence (the occlusion stage's): a pixel's
-            // paths visit its lights in proportion, not by chance.
-            // The bounce's direction too, on the sequence from another start.
-            let draws = ((index as f32 + rng.uniform()) / count, sample(start, index));
+            // The first bounce's light pick is stratified over this sample's paths (each
+            // supersample is tone-mapped on its own, so each must be unbiased), and its sky
+            // ray follows the pixel's R2 sequence (the occlusion stage's): the paths visit
+            // the lights in proportion, not by chance. The bounce's direction too, on the
+            // sequence from another start.
+            let draws = ((p as f32 + rng.uniform()) / count, sample(start, index));
             let bounce = sample(start.map(crate::occlusion::hash), index);
             *sum += match self.params.material.kind {
                 Kind::Brdf => self.first_bounce((&at, warp, &lit), lights, (draws, bounce, &mut rng)),
@@ -222,7 +222,7 @@ impl Scene<'_> {
         if at.n.dot(d) <= 0.0 {
             return direct;
         }
-        let Some((q, _)) = self.hit(at.o, d) else { return direct };
+        let Some(q) = self.hit(at.o, d) else { return direct };
         let (rd, rs) = self.params.material.reflectances(q.base);
         let there = At { o: q.o, below: q.point, n: q.n, e: -d, t: basis(q.n).0, rd, rs };
         let lit = self.lit(&there, Warp::none(), lights);
@@ -288,7 +288,11 @@ impl Scene<'_> {
             let f = brdf::ashikhmin(&self.params.material, rd, at.rs, at.n, at.t, l, at.e)
                 * light.power
                 * warping::jacobian(local, warp.lam);
-            shares.push((f, l));
+            // Terms without light take no ray (all of them, for a diffuse material under a
+            // uniform sky: the sky's own ray carries its light).
+            if luminance(f) > 0.0 {
+                shares.push((f, l));
+            }
         }
         if !self.trace.shadows {
             let all = shares.iter().map(|s| s.0).sum();
@@ -298,8 +302,8 @@ impl Scene<'_> {
         let (mut own, mut rest) = (Vec3::ZERO, 0.0);
         shares.retain(|&mut (f, l)| {
             if luminance(f) < OWN_RAY * total {
-                rest += luminance(f).max(0.0);
-                return luminance(f) > 0.0;
+                rest += luminance(f);
+                return true;
             }
             if self.open(at.o, l) {
                 own += f;
@@ -319,15 +323,15 @@ impl Scene<'_> {
     /// them all (f_k R / lum(f_k)) if its shadow ray leaves the mesh. Unbiased, and a sun
     /// costs no noise: its shadow is exact.
     fn lights_light(&self, lit: &Lit, pick: f32) -> Vec3 {
+        let Some(last) = lit.shares.len().checked_sub(1) else { return lit.own };
         let mut pick = pick * lit.rest;
-        for &(f, l) in &lit.shares {
-            pick -= luminance(f);
-            if pick < 0.0 {
-                return lit.own
-                    + if self.open(lit.o, l) { f * (lit.rest / luminance(f)) } else { Vec3::ZERO };
-            }
-        }
-        lit.own
+        // The last share takes what rounding leaves past the end.
+        let k = lit.shares.iter().position(|s| {
+            pick -= luminance(s.0);
+            pick < 0.0
+        });
+        let (f, l) = lit.shares[k.unwrap_or(last)];
+        lit.own + if self.open(lit.o, l) { f * (lit.rest / luminance(f)) } else { Vec3::ZERO }
     }
 
     /// The diffuse lobe under a uniform sky of radiance one, with visibility: closed form
@@ -342,7 +346,7 @@ impl Scene<'_> {
             && !self.bvh.occluded(at.o, self.rays.world_from_view * omega, f32::INFINITY);
         match open {
             // ρ_d ⟨n·ω⟩ / pdf = π ρ_d.
-            true => PI * brdf::diffuse_lobe(at.rd, at.rs, at.n.dot(omega), ne),
+            true => PI * brdf::diffuse_lobe(at.rd, at.rs, at.n.dot(omega), ne.max(0.0)),
             false => Vec3::ZERO,
         }
     }
@@ -351,27 +355,41 @@ impl Scene<'_> {
     fn mirror(&self, at: &At, base: Vec3, warp: Warp, rng: &mut Rng) -> Vec3 {
         let ne = at.n.dot(at.e).max(0.0);
         let r = warp.forward(2.0 * ne * at.n - at.e);
-        schlick(base, ne) * self.specular(at.o, r, 1, rng)
+        schlick(base, ne) * self.first_ray(at.o, r, (at.n.dot(r) > 0.0, false), rng)
+    }
+
+    /// The first mirror or glass ray from `o` along the warped direction `d`: traced where
+    /// it leaves on the side it should (`outward`), else the map along it, as the real-time
+    /// shading looks it up (the warp may turn it through the surface).
+    /// `inside`: whether the ray runs inside the glass.
+    fn first_ray(&self, o: Vec3, d: Vec3, (outward, inside): (bool, bool), rng: &mut Rng) -> Vec3 {
+        match outward {
+            true => self.specular(o, d, (1, inside), rng),
+            false => self.sky(d),
+        }
     }
 
     /// Glass: the warped reflected or refracted direction, picked by Fresnel.
     fn glass(&self, at: &At, base: Vec3, warp: Warp, rng: &mut Rng) -> Vec3 {
         let ne = at.n.dot(at.e).max(0.0);
         let f = schlick(Vec3::splat(self.params.material.specular), ne).x;
+        let r = warp.forward(2.0 * ne * at.n - at.e);
+        let reflected = |rng: &mut Rng| self.first_ray(at.o, r, (at.n.dot(r) > 0.0, false), rng);
         if rng.uniform() < f {
-            return self.specular(at.o, warp.forward(2.0 * ne * at.n - at.e), 1, rng);
+            return reflected(rng);
         }
-        let Some(t) = refract(-at.e, at.n, 1.0 / IOR) else {
-            return self.specular(at.o, warp.forward(2.0 * ne * at.n - at.e), 1, rng);
-        };
-        base * self.specular(at.below, warp.forward(t), 1, rng)
+        let Some(t) = refract(-at.e, at.n, 1.0 / IOR) else { return reflected(rng) };
+        let t = warp.forward(t);
+        base * self.first_ray(at.below, t, (at.n.dot(t) < 0.0, true), rng)
     }
 
     /// Radiance arriving at `o` from direction `d` (view space) along a mirror or glass
-    /// path: the environment where the ray leaves, else a reflection or refraction at the
-    /// hit, at most [`MAX_BOUNCES`] deep.
-    fn specular(&self, o: Vec3, d: Vec3, depth: u32, rng: &mut Rng) -> Vec3 {
-        let Some((q, inside)) = self.hit(o, d) else { return self.sky(d) };
+    /// path `depth` bounces deep, `inside` the glass or not: the environment where the ray
+    /// leaves, else a reflection or refraction at the hit, at most [`MAX_BOUNCES`] deep.
+    /// Inside and outside are the path's own state, not the triangles' winding (which the
+    /// G-buffer ignores too: files get it wrong).
+    fn specular(&self, o: Vec3, d: Vec3, (depth, inside): (u32, bool), rng: &mut Rng) -> Vec3 {
+        let Some(q) = self.hit(o, d) else { return self.sky(d) };
         if depth >= MAX_BOUNCES {
             return self.sky(d);
         }
@@ -379,19 +397,19 @@ impl Scene<'_> {
         let cos = q.n.dot(-d).max(0.0);
         let reflected = d + 2.0 * cos * q.n;
         if m.kind == Kind::Mirror {
-            return schlick(q.base, cos) * self.specular(q.o, reflected, depth + 1, rng);
+            return schlick(q.base, cos) * self.specular(q.o, reflected, (depth + 1, false), rng);
         }
         // Glass: from outside into it (tinted by its colour), or from inside out.
         let eta = if inside { IOR } else { 1.0 / IOR };
         let Some(t) = refract(d, q.n, eta) else {
-            return self.specular(q.o, reflected, depth + 1, rng); // total internal reflection
+            return self.specular(q.o, reflected, (depth + 1, inside), rng); // total internal reflection
         };
         let outer_cos = if inside { -t.dot(q.n) } else { cos };
         if rng.uniform() < schlick(Vec3::splat(m.specular), outer_cos.max(0.0)).x {
-            return self.specular(q.o, reflected, depth + 1, rng);
+            return self.specular(q.o, reflected, (depth + 1, inside), rng);
         }
         let tint = if inside { Vec3::ONE } else { q.base };
-        tint * self.specular(q.o - 2.0 * (q.o - q.point), t, depth + 1, rng)
+        tint * self.specular(q.o - 2.0 * (q.o - q.point), t, (depth + 1, !inside), rng)
     }
 
     /// The environment towards view-space direction `d`.
@@ -399,9 +417,8 @@ impl Scene<'_> {
         self.map.lookup(self.params.env_from_view * d)
     }
 
-    /// The first surface along view-space `d` from world point `o`: the hit, and whether
-    /// the ray met the surface from behind (from inside a closed mesh).
-    fn hit(&self, o: Vec3, d: Vec3) -> Option<(Surface, bool)> {
+    /// The first surface along view-space `d` from world point `o`.
+    fn hit(&self, o: Vec3, d: Vec3) -> Option<Surface> {
         let dw = self.rays.world_from_view * d;
         let hit = self.bvh.closest(o, dw, f32::INFINITY)?;
         Some(self.surface(o + dw * hit.t, hit, d))
@@ -409,23 +426,28 @@ impl Scene<'_> {
 
     /// The shading at a hit seen along view-space `d`: normal facing the ray, base colour,
     /// and a point just off the surface on the ray's side.
-    fn surface(&self, point: Vec3, hit: Hit, d: Vec3) -> (Surface, bool) {
+    fn surface(&self, point: Vec3, hit: Hit, d: Vec3) -> Surface {
         let f = hit.face as usize;
         let [a, b, c] = self.mesh.faces[f].map(|i| self.mesh.positions[i as usize]);
         let [wa, wb, wc] = [1.0 - hit.bary[0] - hit.bary[1], hit.bary[0], hit.bary[1]];
         let mix = |v: &[Vec3]| v[3 * f] * wa + v[3 * f + 1] * wb + v[3 * f + 2] * wc;
         let view_from_world = self.rays.world_from_view.transpose();
-        let geometric = view_from_world * (b - a).cross(c - a).normalize_or_zero();
-        let inside = geometric.dot(d) > 0.0;
-        let side = if inside { -1.0 } else { 1.0 };
-        let mut n = (view_from_world * mix(&self.shading.normals)).normalize_or_zero() * side;
-        // A shading normal that turns away from the ray is replaced by the face's.
+        // The face's normal on the ray's side, whichever way the triangle winds.
+        let mut facing = view_from_world * (b - a).cross(c - a).normalize_or_zero();
+        if facing.dot(d) > 0.0 {
+            facing = -facing;
+        }
+        let mut n = (view_from_world * mix(&self.shading.normals)).normalize_or_zero();
+        if n.dot(facing) < 0.0 {
+            n = -n;
+        }
+        // A shading normal that still turns away from the ray is replaced by the face's.
         if n.dot(d) >= 0.0 {
-            n = geometric * side;
+            n = facing;
         }
         let offset = 1e-5 * self.bvh.radius + 4.0 * f32::EPSILON * point.abs().max_element();
-        let o = point + self.rays.world_from_view * (geometric * side) * offset;
-        (Surface { o, point, n, base: mix(&self.shading.colors) }, inside)
+        let o = point + self.rays.world_from_view * facing * offset;
+        Surface { o, point, n, base: mix(&self.shading.colors) }
     }
 }
 

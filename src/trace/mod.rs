@@ -9,9 +9,9 @@
 //!   where the ray from p along ω leaves the mesh (the light, moved by the warp, is shadowed
 //!   where it now comes from: the same visibility as `--ao warped`). A light with an eighth
 //!   or more of the point's light takes its own shadow ray (a sun's shadow is exact); one of
-//!   the rest, picked by its share, takes one ray for them all, the picks stratified over an
-//!   output pixel's paths. The estimate is unbiased, and without shadows it is exactly Eq.
-//!   2's sum. A uniform sky's diffuse lobe, which the
+//!   the rest, picked by its share, takes one ray for them all, the picks stratified over each
+//!   sample's paths. The estimate is unbiased, and without shadows it is Eq. 2's sum
+//!   (to rounding). A uniform sky's diffuse lobe, which the
 //!   real-time shading integrates in closed form, is sampled by one cosine-weighted ray, dark
 //!   where the mesh or the warp (W(ω) below the horizon) stops it.
 //! - **One indirect bounce** by Eq. 1: ω cosine-weighted about n, the BRDF at ω, and the
