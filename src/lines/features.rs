@@ -104,18 +104,27 @@ pub(crate) struct Segments {
 
 impl Segments {
     /// The chained polylines of every kind; `depth` gives a point's depth.
-    pub(crate) fn lines(mut self, params: &LineParams, depth: &dyn Fn(Vec2) -> f32) -> Vec<Polyline> {
+    pub(crate) fn lines(
+        mut self,
+        params: &LineParams,
+        depth: &(dyn Fn(Vec2) -> f32 + Sync),
+    ) -> Vec<Polyline> {
         self.list.sort_unstable_by_key(|s| s.0);
         let pos = |id: u32| self.at.get(&id).map_or(Vec2::ZERO, |c| c.0);
-        let mut out = Vec::new();
-        for kind in LineKind::ALL {
-            let edges: Vec<(u32, u32)> =
-                self.list.iter().filter(|s| s.1 == kind).map(|s| (s.2, s.3)).collect();
-            if !edges.is_empty() {
-                out.extend(chain_polylines(edges, &pos, depth, params, kind));
-            }
-        }
-        out
+        // Kinds chain independently: in parallel, gathered in `LineKind::ALL` order.
+        use rayon::prelude::*;
+        let per_kind: Vec<Vec<Polyline>> = LineKind::ALL
+            .par_iter()
+            .map(|&kind| {
+                let edges: Vec<(u32, u32)> =
+                    self.list.iter().filter(|s| s.1 == kind).map(|s| (s.2, s.3)).collect();
+                match edges.is_empty() {
+                    true => vec![],
+                    false => chain_polylines(edges, &pos, depth, params, kind),
+                }
+            })
+            .collect();
+        per_kind.into_iter().flatten().collect()
     }
 
     /// Adds `other`'s segments and positions.
@@ -134,15 +143,20 @@ pub(crate) fn segments(
     params: &FeatureParams,
     (window, core, frame): (Rect, Rect, (u32, u32)),
 ) -> Segments {
-    let mut out = Segments::default();
     let interior = interior_mask(gb, desc, params.margin);
     let part = (window, core, frame.0);
-    if params.ridges || params.valleys {
-        out.extend(cell_segments(&curvature_field(gb, desc, params, &interior), gb, part));
-    }
-    if params.suggestive {
-        out.extend(cell_segments(&suggestive_field(gb, params, &interior, frame.1), gb, part));
-    }
+    // The two fields are independent: found side by side.
+    let (mut out, suggestive) = rayon::join(
+        || match params.ridges || params.valleys {
+            true => cell_segments(&curvature_field(gb, desc, params, &interior), gb, part),
+            false => Segments::default(),
+        },
+        || match params.suggestive {
+            true => cell_segments(&suggestive_field(gb, params, &interior, frame.1), gb, part),
+            false => Segments::default(),
+        },
+    );
+    out.extend(suggestive);
     out
 }
 
