@@ -79,9 +79,12 @@ pub fn run(engine: &Engine, spec: &BenchSpec) -> Result<String> {
             let cpu_times = cpu_stages(&cpu_gb, &params);
             let style_times = stylize_stages(engine, &cpu_gb)?;
             let input_times = input_stages(&cpu_gb, &mesh)?;
+            let t = Instant::now();
+            let bvh = crate::occlusion::bvh::Bvh::build(&mesh.positions, &mesh.faces);
+            let bvh = (&bvh, t.elapsed());
             let occlusion_times =
-                occlusion_stages(engine, (&gb, &cpu_gb), (&desc.curv, &cpu_desc), &mesh, &camera);
-            let trace_times = trace_stages((&cpu_gb, &cpu_desc), (&mesh, &studio, &env), &camera);
+                occlusion_stages(engine, (&gb, &cpu_gb), (&desc.curv, &cpu_desc), bvh, &camera);
+            let trace_times = trace_stages((&cpu_gb, &cpu_desc), (&mesh, bvh.0), (&studio, &env), &camera);
             if run == 0 {
                 continue; // warm-up: lazy shader compilation, first allocations
             }
@@ -215,23 +218,21 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
 /// Rays a pixel of the occlusion rows.
 const BENCH_RAYS: u32 = 8;
 
-/// The occlusion stage on the bench mesh: its BVH, and plain and warped occlusion with
+/// The occlusion stage on the bench mesh: its BVH (built by the caller in `built`), and plain and warped occlusion with
 /// [`BENCH_RAYS`] rays a pixel, on the CPU and (on a real GPU: on a software adapter it is
 /// an order of magnitude slower than the CPU path) the device.
 fn occlusion_stages(
     engine: &Engine,
     (gpu_gb, gb): (&crate::gbuffer::GpuGBuffer, &crate::GBuffer),
     (curv, desc): (&wgpu::Buffer, &crate::Descriptor),
-    mesh: &crate::scene::Mesh,
+    (bvh, built): (&crate::occlusion::bvh::Bvh, Duration),
     camera: &crate::scene::Camera,
 ) -> Vec<(&'static str, Duration)> {
-    use crate::occlusion::{self, bvh::Bvh, Occlusion, OcclusionParams, RayFrame};
-    let t = Instant::now();
-    let bvh = Bvh::build(&mesh.positions, &mesh.faces);
-    let mut rows = vec![("cpu occlusion.bvh: build", t.elapsed())];
+    use crate::occlusion::{self, Occlusion, OcclusionParams, RayFrame};
+    let mut rows = vec![("cpu occlusion.bvh: build", built)];
     let window = crate::tiles::Rect::whole(gb.width, gb.height);
     let gpu_bvh = (engine.gpu.info.device_type != wgpu::DeviceType::Cpu)
-        .then(|| occlusion::gpu::GpuBvh::upload(&engine.gpu, &bvh).ok())
+        .then(|| occlusion::gpu::GpuBvh::upload(&engine.gpu, bvh).ok())
         .flatten();
     for (name, gpu_name, mode) in [
         ("cpu occlusion: plain, 8 rays a pixel", "gpu occlusion: plain, 8 rays a pixel", Occlusion::Plain),
@@ -240,7 +241,7 @@ fn occlusion_stages(
         let params = OcclusionParams { mode, samples: BENCH_RAYS, ..Default::default() };
         let rays = RayFrame::new(camera, 1, bvh.radius, &params, 0.2);
         let t = Instant::now();
-        let _ = occlusion::cpu::occlusion(&bvh, &rays, (gb, &desc.curv), window);
+        let _ = occlusion::cpu::occlusion(bvh, &rays, (gb, &desc.curv), window);
         rows.push((name, t.elapsed()));
         if let Some(g) = &gpu_bvh {
             let t = Instant::now();
@@ -259,11 +260,11 @@ const BENCH_PATHS: u32 = 4;
 /// α = 0.2): whole paths, and the direct light alone (shadow rays, no bounce).
 fn trace_stages(
     (gb, desc): (&crate::GBuffer, &crate::Descriptor),
-    (mesh, map, env): (&crate::scene::Mesh, &Environment, &GpuEnv),
+    (mesh, bvh): (&crate::scene::Mesh, &crate::occlusion::bvh::Bvh),
+    (map, env): (&Environment, &GpuEnv),
     camera: &crate::scene::Camera,
 ) -> Vec<(&'static str, Duration)> {
     use crate::trace::{cpu, TraceParams};
-    let bvh = crate::occlusion::bvh::Bvh::build(&mesh.positions, &mesh.faces);
     let shading = crate::engine::SurfaceShading {
         normals: crate::scene::normals::corner_normals(mesh, NormalMode::default()),
         colors: crate::gbuffer::corner_colors(mesh, None),
@@ -278,7 +279,7 @@ fn trace_stages(
         let trace = TraceParams { samples: BENCH_PATHS, shadows: true, indirect, seed: 0 };
         let rays = crate::occlusion::RayFrame::for_paths(camera, 1, 0.2, 0);
         let scene =
-            cpu::Scene { bvh: &bvh, mesh, shading: &shading, map, lights: env.lights(), params, rays, trace };
+            cpu::Scene { bvh, mesh, shading: &shading, map, lights: env.lights(), params, rays, trace };
         let t = Instant::now();
         let _ = cpu::trace(&scene, (gb, desc), window, &|_, _| {});
         rows.push((name, t.elapsed()));

@@ -102,13 +102,7 @@ pub fn ashikhmin(m: &Material, rd: Vec3, rs: Vec3, n: Vec3, t: Vec3, l: Vec3, e:
     if rs.max_element() > 0.0 {
         let h = (l + e).normalize();
         let (nh, hl) = (n.dot(h).min(1.0), h.dot(l).max(1e-4));
-        let s = 1.0 - nh * nh;
-        let b = n.cross(t);
-        let exponent = if s < 1e-7 {
-            0.5 * (m.nu + m.nv)
-        } else {
-            (m.nu * h.dot(t).powi(2) + m.nv * h.dot(b).powi(2)) / s
-        };
+        let exponent = lobe_exponent(m, (n, t), h, nh);
         let fresnel = rs + (Vec3::ONE - rs) * (1.0 - hl).powi(5);
         spec = fresnel
             * (((m.nu + 1.0) * (m.nv + 1.0)).sqrt() / (8.0 * PI) * nh.max(0.0).powf(exponent)
@@ -154,13 +148,18 @@ pub fn specular_pdf(m: &Material, n: Vec3, t: Vec3, e: Vec3, l: Vec3) -> f32 {
     if nh <= 0.0 || hl <= 0.0 {
         return 0.0;
     }
-    let s = 1.0 - nh * nh;
-    let exponent = if s < 1e-7 {
-        0.5 * (m.nu + m.nv)
-    } else {
-        (m.nu * h.dot(t).powi(2) + m.nv * h.dot(n.cross(t)).powi(2)) / s
-    };
+    let exponent = lobe_exponent(m, (n, t), h, nh);
     ((m.nu + 1.0) * (m.nv + 1.0)).sqrt() / (2.0 * PI) * nh.powf(exponent) / (4.0 * hl)
+}
+
+/// The exponent of the glossy lobe at half vector `h` (n·h = `nh`) in the frame (n, t):
+/// (nu (h·t)² + nv (h·b)²) / (1 − (n·h)²), their mean where h is n.
+fn lobe_exponent(m: &Material, (n, t): (Vec3, Vec3), h: Vec3, nh: f32) -> f32 {
+    let s = 1.0 - nh * nh;
+    if s < 1e-7 {
+        return 0.5 * (m.nu + m.nv);
+    }
+    (m.nu * h.dot(t).powi(2) + m.nv * h.dot(n.cross(t)).powi(2)) / s
 }
 
 #[cfg(test)]

@@ -108,12 +108,17 @@ impl Warp {
     }
 }
 
-/// Paths a pixel adds in one pass: progress is heard after each row of each pass.
-pub const PASS: u32 = 8;
+/// Passes a picture takes at most, of at least [`MIN_PASS`] paths a pixel: progress is
+/// heard after each row of each pass, and each pass makes a point's lights again (kept per
+/// pixel, they would take ~1.5 kB each).
+pub const PASSES: u32 = 4;
+
+/// The fewest paths a pixel adds in one pass.
+pub const MIN_PASS: u32 = 8;
 
 /// Radiance per pixel of `gb`, the G-buffer of `window` of the frame, with its descriptor
 /// (κu, κv, ux, uy per texel) — each pixel the mean of its paths — and λu λv. The paths go
-/// in passes of [`PASS`] per pixel; `progress(done, all)` hears of each row of each pass. A
+/// in at most [`PASSES`] passes; `progress(done, all)` hears of each row of each pass. A
 /// pixel adds its paths in the same order whatever the passes, so the bits do not depend
 /// on them.
 pub fn trace(
@@ -125,12 +130,13 @@ pub fn trace(
     let w = gb.width as usize;
     let lights = scene.params.view_lights(scene.lights);
     let paths = scene.trace.per_texel(scene.rays.k);
-    let passes = paths.div_ceil(PASS);
+    let size = paths.div_ceil(PASSES).max(MIN_PASS);
+    let passes = paths.div_ceil(size);
     let all = gb.height as u64 * passes as u64;
     let done = AtomicU64::new(0);
     let mut sums = vec![Vec3::ZERO; gb.texels.len()];
     for pass in 0..passes {
-        let range = pass * PASS..((pass + 1) * PASS).min(paths);
+        let range = pass * size..((pass + 1) * size).min(paths);
         sums.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             for (x, sum) in row.iter_mut().enumerate() {
                 let i = y * w + x;

@@ -108,12 +108,13 @@ pub fn render(
             pending.fill(false);
             for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
                 let i = y * w + x;
-                let inked = ink.as_ref().is_some_and(|ink| ink[i] > 0.0) || streaks.is_some();
+                // Ink and streaks scale the colour: such a pixel takes the exact path below.
+                let scaled = ink.as_ref().is_some_and(|ink| ink[i] > 0.0) || streaks.is_some();
                 let rgba = if !gb.covered(i) {
                     style.background.rgba()
-                } else if style.quantity == Quantity::None && !inked {
+                } else if style.quantity == Quantity::None && !scaled {
                     [255; 4] // paper white
-                } else if let (false, Some(t)) = (inked, full_strength(desc, i, style)) {
+                } else if let (false, Some(t)) = (scaled, full_strength(desc, i, style)) {
                     let [r, g, b] = lut.get_srgb8(t);
                     [r, g, b, 255]
                 } else {
