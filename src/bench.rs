@@ -406,7 +406,7 @@ fn cpu_stages(gb: &crate::GBuffer, params: &AnalysisParams) -> Vec<(&'static str
     let (edges, g0) = cpu::edges(gb, &u, None);
     let t_edges = t.elapsed();
     let t = Instant::now();
-    let g = cpu::diffusion(&u, &edges, g0, u.iterations());
+    let g = cpu::diffusion(&u, &edges, g0, u.iterations(), params.pyramid(u.iterations()));
     let t_diff = t.elapsed();
     let t = Instant::now();
     let _ = cpu::hessian(&u, &edges, &g);

@@ -113,11 +113,23 @@ impl Plan {
     /// Halos are rounded up to even counts (the frame's to a multiple of twice the
     /// supersampling) and `side` down to an even one, so every window starts on an even
     /// pixel (the rasterizer's 2x2 derivative quads then line up with the whole frame's)
-    /// and on an output pixel's first sample.
-    pub fn new(output: (u32, u32), supersample: u32, side: u32, output_halo: u32, halo: u32) -> Plan {
-        let side = (side & !1).max(2);
-        let output_halo = output_halo.next_multiple_of(2);
-        let halo = halo.next_multiple_of(2 * supersample);
+    /// and on an output pixel's first sample; and all three to multiples of what makes
+    /// windows start on a multiple of `align` frame pixels (a power of two: the
+    /// diffusion pyramid's cells, [`crate::analysis::Pyramid::cell`]).
+    pub fn new(
+        output: (u32, u32),
+        supersample: u32,
+        side: u32,
+        output_halo: u32,
+        halo: u32,
+        align: u32,
+    ) -> Plan {
+        debug_assert!(align.is_power_of_two());
+        // Output pixels that span a multiple of `align` frame pixels (a power of two).
+        let unit = (align / gcd(align, supersample)).max(2);
+        let side = (side / unit * unit).max(unit);
+        let output_halo = output_halo.next_multiple_of(unit);
+        let halo = halo.next_multiple_of(2 * supersample * align / gcd(2 * supersample, align));
         let frame = (output.0 * supersample, output.1 * supersample);
         let mut tiles = Vec::new();
         for y in (0..output.1).step_by(side as usize) {
@@ -144,6 +156,14 @@ impl Plan {
     }
 }
 
+fn gcd(a: u32, b: u32) -> u32 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
 /// Pastes `part` (a row-major `core`-sized buffer) into `whole` (row-major, `width` wide).
 pub fn paste<T: Copy>(whole: &mut [T], width: u32, core: &Rect, part: &[T]) {
     for row in 0..core.h {
@@ -159,7 +179,7 @@ mod tests {
 
     #[test]
     fn cores_cover_the_output_once_and_windows_hold_their_halo() {
-        let plan = Plan::new((300, 200), 2, 64, 3, 5);
+        let plan = Plan::new((300, 200), 2, 64, 3, 5, 1);
         assert_eq!(plan.halo, 8);
         let mut seen = vec![0u8; 300 * 200];
         for t in &plan.tiles {
@@ -176,6 +196,18 @@ mod tests {
         }
         assert!(seen.iter().all(|&n| n == 1));
         assert_eq!(plan.tiles.len(), 5 * 4);
+    }
+
+    #[test]
+    fn windows_start_on_the_alignment() {
+        for (ss, align) in [(1, 8), (2, 8), (3, 4), (2, 1), (4, 2)] {
+            let plan = Plan::new((500, 300), ss, 70, 3, 13, align);
+            assert!(plan.tiles.len() > 4);
+            for t in &plan.tiles {
+                assert!(t.window.x % align == 0 && t.window.y % align == 0, "{ss} {align}: {:?}", t.window);
+                assert!(t.window.x % 2 == 0 && t.core.x * ss % align == 0);
+            }
+        }
     }
 
     #[test]

@@ -170,19 +170,77 @@ fn gpu_twin_matches_cpu_twin_on_a_real_view() {
     for e in engines() {
         let m = e.upload_mesh(&mesh, NormalMode::default(), None).unwrap();
         let gb = e.gbuffer(&m, &cam).unwrap().download(&e.gpu).unwrap();
-        let params = AnalysisParams { iterations: Some(20), ..Default::default() };
-        let (g, c) = (gpu_descriptor(e, &gb, &params), cpu::descriptor(&gb, &params).unwrap());
-        let kmax = c.curv.iter().map(|v| v[0].abs().max(v[1].abs())).fold(0.0, f32::max);
-        let mut worst_edges = 0.0f32;
-        let mut worst_k = 0.0f32;
-        for i in 0..g.curv.len() {
-            for k in 0..3 {
-                worst_edges = worst_edges.max((g.edges[i][k] - c.edges[i][k]).abs());
+        // 20 steps run exactly; 2000 in a pyramid of two levels.
+        for steps in [20, 2000] {
+            let params = AnalysisParams { iterations: Some(steps), ..Default::default() };
+            assert_eq!(params.pyramid(steps).map(|p| p.levels), (steps > 64).then_some(2));
+            let (g, c) = (gpu_descriptor(e, &gb, &params), cpu::descriptor(&gb, &params).unwrap());
+            let kmax = c.curv.iter().map(|v| v[0].abs().max(v[1].abs())).fold(0.0, f32::max);
+            let mut worst_edges = 0.0f32;
+            let mut worst_k = 0.0f32;
+            for i in 0..g.curv.len() {
+                for k in 0..3 {
+                    worst_edges = worst_edges.max((g.edges[i][k] - c.edges[i][k]).abs());
+                }
+                worst_k = worst_k.max((g.ku(i) - c.ku(i)).abs()).max((g.kv(i) - c.kv(i)).abs());
             }
-            worst_k = worst_k.max((g.ku(i) - c.ku(i)).abs()).max((g.kv(i) - c.kv(i)).abs());
+            // Tolerances: f32 rounding, FMA and acos differ between shader compilers and Rust.
+            assert!(worst_edges < 1e-3, "{} ({steps} steps): edges differ by {worst_edges}", name(e));
+            assert!(
+                worst_k < 1e-3 * kmax,
+                "{} ({steps} steps): κ differs by {worst_k} (max |κ| {kmax})",
+                name(e)
+            );
         }
-        // Tolerances: f32 rounding, FMA and acos differ between shader compilers and Rust.
-        assert!(worst_edges < 1e-3, "{}: edges differ by {worst_edges}", name(e));
-        assert!(worst_k < 1e-3 * kmax, "{}: κ differs by {worst_k} (max |κ| {kmax})", name(e));
+    }
+}
+
+/// Pixels within `r` (a square) of a pixel whose conductance is below 1.
+fn near_barriers(d: &Descriptor, r: usize) -> Vec<bool> {
+    let (w, h) = (d.width as usize, d.height as usize);
+    let window = |i: usize, n: usize| i.saturating_sub(r)..(i + r + 1).min(n);
+    let rows: Vec<bool> =
+        (0..w * h).map(|i| window(i % w, w).any(|x| d.conductance(i / w * w + x) < 1.0)).collect();
+    (0..w * h).map(|i| window(i / w, h).any(|y| rows[y * w + i % w])).collect()
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn the_pyramid_follows_the_exact_diffusion_on_real_meshes() {
+    // σ = 24 pixels (1152 exact steps; the pyramid: 70 steps on 4x4 cells). Over the whole
+    // surface the mean curvature differs by a few percent of its rms, near barriers where
+    // a split cell's pixels take their neighbours' values; two σ away from any barrier by
+    // under 1 %, and the blur is the same (mean |H| within 2 %). ARCHITECTURE.md has the
+    // study at more sizes.
+    let e = &engines()[0];
+    let (size, scale) = (480, 0.05);
+    for mesh in ["fandisk.obj", "bunny.obj", "cow.obj"] {
+        let m = Mesh::load(&data(mesh)).unwrap();
+        let cam = CameraSpec::default().frame(&m.positions, size, size).unwrap();
+        let gb = rasterize(e, &m, &cam);
+        let [exact, pyramid] =
+            [lightwarp::analysis::DiffusionMode::Exact, Default::default()].map(|diffusion| {
+                cpu::descriptor(&gb, &AnalysisParams { scale, diffusion, ..Default::default() }).unwrap()
+            });
+        assert_eq!(
+            AnalysisParams { scale, ..Default::default() }.pyramid_for(size).map(|p| p.levels),
+            Some(2)
+        );
+        let near = near_barriers(&exact, 48);
+        for interior in [false, true] {
+            let idx: Vec<usize> =
+                (0..gb.texels.len()).filter(|&i| gb.texels[i][3] > 0.0 && !(interior && near[i])).collect();
+            let rms = |f: &dyn Fn(usize) -> f32| {
+                (idx.iter().map(|&i| (f(i) as f64).powi(2)).sum::<f64>() / idx.len() as f64).sqrt()
+            };
+            let scale_h = rms(&|i| exact.mean(i));
+            let err = rms(&|i| pyramid.mean(i) - exact.mean(i)) / scale_h;
+            let abs = |d: &Descriptor| idx.iter().map(|&i| d.mean(i).abs() as f64).sum::<f64>();
+            let ratio = abs(&pyramid) / abs(&exact);
+            let (most, part) = if interior { (0.01, "two σ from barriers") } else { (0.06, "the surface") };
+            assert!(idx.len() > 1000, "{mesh}: {} pixels in {part}", idx.len());
+            assert!(err < most, "{mesh}: H differs by {err:.4} of its rms over {part}");
+            assert!((ratio - 1.0).abs() < 0.02, "{mesh}: mean |H| ratio {ratio:.4} over {part}");
+        }
     }
 }

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::{Vec2, Vec3};
-use lightwarp::analysis::cpu;
+use lightwarp::analysis::{cpu, DiffusionMode};
 use lightwarp::{AnalysisParams, Descriptor, GBuffer};
 
 const N: u32 = 512;
@@ -82,13 +82,17 @@ fn diffusion_keeps_a_constant_gradient() {
     let n = Vec3::new(-0.4, 0.25, 1.0).normalize();
     let gb =
         GBuffer::from_fn(N / 2, N / 2, PIXEL_UNITS, |p| Some((n, 300.0 + (n.x * p.x + n.y * p.y) / n.z)));
-    let params = AnalysisParams { iterations: Some(40), ..Default::default() };
     let want = [-n.x / n.z, -n.y / n.z];
-    each_device(&gb, &params, |dev, d| {
-        let worst =
-            d.g.iter().map(|g| (g[0] - want[0]).abs().max((g[1] - want[1]).abs())).fold(0.0, f32::max);
-        assert!(worst < 1e-5, "{dev}: constant g drifted by {worst}");
-    });
+    // 40 steps run exactly; 5000 in a pyramid of three levels.
+    for steps in [40, 5000] {
+        let params = AnalysisParams { iterations: Some(steps), ..Default::default() };
+        assert_eq!(params.pyramid(steps).map(|p| p.levels), (steps > 64).then_some(3));
+        each_device(&gb, &params, |dev, d| {
+            let worst =
+                d.g.iter().map(|g| (g[0] - want[0]).abs().max((g[1] - want[1]).abs())).fold(0.0, f32::max);
+            assert!(worst < 1e-5, "{dev} ({steps} steps): constant g drifted by {worst}");
+        });
+    }
 }
 
 /// Two planes side by side, at very different depths and with opposite slopes.
@@ -105,23 +109,65 @@ fn two_planes(w: u32, h: u32) -> (GBuffer, [f32; 2], [f32; 2]) {
 fn diffusion_never_crosses_a_silhouette() {
     let (w, h) = (128, 64);
     let (gb, gl, gr) = two_planes(w, h);
-    let params = AnalysisParams { iterations: Some(200), ..Default::default() };
+    for diffusion in [DiffusionMode::Exact, DiffusionMode::Auto] {
+        let params = AnalysisParams { iterations: Some(200), diffusion, ..Default::default() };
+        each_device(&gb, &params, |dev, d| {
+            for (i, g) in d.g.iter().enumerate() {
+                let want = if pixel_pos(w, h, i).x < 0.0 { gl } else { gr };
+                let err = (g[0] - want[0]).abs().max((g[1] - want[1]).abs());
+                assert!(err < 1e-5, "{dev} {diffusion:?}: pixel {i} leaked across the silhouette by {err}");
+            }
+            // The boundary is marked as a silhouette on both sides.
+            let row = (h / 2 * w) as usize;
+            let (l, r) = (row + w as usize / 2 - 1, row + w as usize / 2);
+            assert!(
+                d.ws(l) == 1.0 && d.ws(r) == 1.0,
+                "{dev}: depth jump not a silhouette: {} {}",
+                d.ws(l),
+                d.ws(r)
+            );
+        });
+    }
+}
+
+#[test]
+fn the_pyramid_never_crosses_a_slanted_silhouette() {
+    // Two planes meeting along a slanted line cut the pyramid's cells every way; each side
+    // keeps its own constant gradient, at every level.
+    let (w, h) = (200, 150);
+    let (nl, nr) = (Vec3::new(0.3, 0.1, 1.0).normalize(), Vec3::new(-0.3, -0.2, 1.0).normalize());
+    let left = |p: Vec2| p.x + 0.37 * p.y < 3.3;
+    let gb = GBuffer::from_fn(w, h, PIXEL_UNITS, |p| {
+        let (n, d0) = if left(p) { (nl, 200.0) } else { (nr, 900.0) };
+        Some((n, d0 + (n.x * p.x + n.y * p.y) / n.z))
+    });
+    let (gl, gr) = ([-nl.x / nl.z, -nl.y / nl.z], [-nr.x / nr.z, -nr.y / nr.z]);
+    let params = AnalysisParams { iterations: Some(5000), ..Default::default() };
+    assert_eq!(params.pyramid(5000).map(|p| p.levels), Some(3));
     each_device(&gb, &params, |dev, d| {
         for (i, g) in d.g.iter().enumerate() {
-            let want = if pixel_pos(w, h, i).x < 0.0 { gl } else { gr };
+            let want = if left(pixel_pos(w, h, i)) { gl } else { gr };
             let err = (g[0] - want[0]).abs().max((g[1] - want[1]).abs());
             assert!(err < 1e-5, "{dev}: pixel {i} leaked across the silhouette by {err}");
         }
-        // The boundary is marked as a silhouette on both sides.
-        let row = (h / 2 * w) as usize;
-        let (l, r) = (row + w as usize / 2 - 1, row + w as usize / 2);
-        assert!(
-            d.ws(l) == 1.0 && d.ws(r) == 1.0,
-            "{dev}: depth jump not a silhouette: {} {}",
-            d.ws(l),
-            d.ws(r)
-        );
     });
+}
+
+#[test]
+fn the_pyramid_keeps_a_paraboloids_curvatures() {
+    // g is linear, which the restriction, the steps and the interpolation all keep: the
+    // curvatures are the closed form's away from the image's sides (7σ = 270 pixels).
+    let (a, b, n) = (0.0008, 0.0002, 768);
+    let params = AnalysisParams { iterations: Some(3000), ..Default::default() };
+    assert_eq!(params.pyramid(3000).map(|p| p.levels), Some(2));
+    for theta_deg in [0.0f32, 30.0] {
+        let theta = theta_deg.to_radians();
+        let gb = paraboloid(n, n, a, b, theta);
+        let idx = select(n, n, |p| p.abs().max_element() < 100.0);
+        each_device(&gb, &params, |dev, d| {
+            check_paraboloid(dev, d, &idx, (2.0 * a * n as f32, 2.0 * b * n as f32), theta);
+        });
+    }
 }
 
 #[test]

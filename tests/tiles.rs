@@ -4,6 +4,7 @@
 mod common;
 
 use glam::Vec3;
+use lightwarp::analysis::DiffusionMode;
 use lightwarp::scene::{procedural, CameraSpec, NormalMode};
 use lightwarp::settings::{Settings, Size, Verb};
 use lightwarp::tiles::Rect;
@@ -153,24 +154,30 @@ fn a_spheres_outline_cut_by_four_tiles_is_one_closed_path_of_two_pi_r() {
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
-fn a_halo_shorter_than_the_diffusion_is_within_one_level() {
+fn a_halo_shorter_than_the_diffusion_is_within_one_level_exact_or_in_a_pyramid() {
     // At scale 0.03 a 200-pixel-tall frame (supersampled twice) runs 288 iterations, and the
-    // halo stops at 7 standard deviations (84 pixels): the kernel beyond weighs 2e-11.
-    let mut s = preset("glossy", Verb::Render);
-    s.analysis.scale = 0.03;
-    s.lines.enabled = lightwarp::lines::LineKinds::NONE;
-    let view = s.view(&Input::BuiltIn, None, None).unwrap();
-    assert!(view.analysis.reach(400) < view.analysis.iterations_for(400), "the halo is truncated");
-    for e in common::engines() {
-        let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &Input::BuiltIn, 128);
-        let most = whole
-            .0
-            .pixels()
-            .zip(tiled.0.pixels())
-            .map(|(a, b)| (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap())
-            .max()
-            .unwrap();
-        assert!(most <= 1, "{}: tiles differ by {most} levels", common::name(e));
+    // halo stops at 7 standard deviations (84 pixels): the kernel beyond weighs 2e-11. The
+    // pyramid (the default beyond 64 steps) runs 72 steps on 2x2 cells, and its windows
+    // start on even pixels of the frame.
+    for mode in [DiffusionMode::Exact, DiffusionMode::Auto] {
+        let mut s = preset("glossy", Verb::Render);
+        s.analysis.scale = 0.03;
+        s.analysis.diffusion = mode;
+        s.lines.enabled = lightwarp::lines::LineKinds::NONE;
+        let view = s.view(&Input::BuiltIn, None, None).unwrap();
+        assert!(view.analysis.reach(400) < view.analysis.iterations_for(400), "the halo is truncated");
+        assert_eq!(view.analysis.pyramid_for(400).is_some(), mode == DiffusionMode::Auto);
+        for e in common::engines() {
+            let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &Input::BuiltIn, 128);
+            let most = whole
+                .0
+                .pixels()
+                .zip(tiled.0.pixels())
+                .map(|(a, b)| (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap())
+                .max()
+                .unwrap();
+            assert!(most <= 1, "{} {mode:?}: tiles differ by {most} levels", common::name(e));
+        }
     }
 }
 

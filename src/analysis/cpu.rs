@@ -2,7 +2,7 @@
 //! `diffusion.wgsl` and `hessian.wgsl`, in plain Rust (rows in parallel with rayon).
 //! Tests hold the GPU to it; on a machine without a GPU it is also the faster path.
 
-use super::{AnalysisParams, Descriptor, Uniforms};
+use super::{AnalysisParams, Descriptor, Pyramid, Uniforms, SMOOTH_STEPS};
 use crate::error::Result;
 use crate::gbuffer::GBuffer;
 use crate::math::smoothstep;
@@ -14,7 +14,7 @@ pub fn descriptor(gb: &GBuffer, params: &AnalysisParams) -> Result<Descriptor> {
     let importance = params.importance_values(gb.width, gb.height)?;
     let u = params.uniforms(gb.width, gb.height, gb.footprint, importance.is_some());
     let (edges_buf, g0) = edges(gb, &u, importance.as_deref());
-    let g = diffusion(&u, &edges_buf, g0, u.iterations);
+    let g = diffusion(&u, &edges_buf, g0, u.iterations, params.pyramid(u.iterations));
     let curv = hessian(&u, &edges_buf, &g);
     Ok(Descriptor { width: gb.width, height: gb.height, edges: edges_buf, g, curv })
 }
@@ -64,12 +64,22 @@ pub fn edges(gb: &GBuffer, u: &Uniforms, importance: Option<&[f32]>) -> (Vec<[f3
     out.into_iter().unzip()
 }
 
-/// `analysis.diffusion`: `steps` Perona–Malik iterations of g.
-pub fn diffusion(u: &Uniforms, edges: &[[f32; 4]], mut g: Vec<[f32; 2]>, steps: u32) -> Vec<[f32; 2]> {
+/// `analysis.diffusion`: `steps` Perona–Malik iterations of g, or their [`Pyramid`].
+pub fn diffusion(
+    u: &Uniforms,
+    edges: &[[f32; 4]],
+    g: Vec<[f32; 2]>,
+    steps: u32,
+    pyramid: Option<Pyramid>,
+) -> Vec<[f32; 2]> {
     let (w, h) = (u.size[0] as usize, u.size[1] as usize);
+    if let Some(p) = pyramid {
+        return coarse_to_fine(Level::full(w, h, edges, g), p).g;
+    }
     // Conductance and iteration count as their own arrays: a quarter of the memory traffic.
     let c: Vec<f32> = edges.iter().map(|e| e[2]).collect();
     let n: Vec<f32> = edges.iter().map(|e| e[3]).collect();
+    let mut g = g;
     let mut next = g.clone();
     const ROWS: usize = 8; // rows per rayon task
     for step in 0..steps {
@@ -82,6 +92,252 @@ pub fn diffusion(u: &Uniforms, edges: &[[f32; 4]], mut g: Vec<[f32; 2]>, steps: 
         std::mem::swap(&mut g, &mut next);
     }
     g
+}
+
+/// One level of a [`Pyramid`]: per cell g, the conductance of the links to the right and
+/// down neighbours, and the share of the cell's pixels that are surface (its mass; 0 for
+/// background and for a cell that a barrier splits).
+#[derive(Clone)]
+struct Level {
+    w: usize,
+    h: usize,
+    g: Vec<[f32; 2]>,
+    links: Vec<[f32; 2]>,
+    mass: Vec<f32>,
+    /// Whether the coarser level's cell stands for this one (set when coarsening).
+    member: Vec<bool>,
+}
+
+impl Level {
+    /// Full resolution: the links are the plain step's min(c_p, c_q), so its steps are the
+    /// exact diffusion's.
+    fn full(w: usize, h: usize, edges: &[[f32; 4]], g: Vec<[f32; 2]>) -> Level {
+        let c = |x: usize, y: usize| if x < w && y < h { edges[y * w + x][2] } else { 0.0 };
+        let links = (0..w * h).map(|i| (i % w, i / w)).map(|(x, y)| {
+            let own = c(x, y);
+            [own.min(c(x + 1, y)), own.min(c(x, y + 1))]
+        });
+        let mass = edges.iter().map(|e| if e[2] > 0.0 { 1.0 } else { 0.0 }).collect();
+        Level { w, h, g, links: links.collect(), mass, member: Vec::new() }
+    }
+
+    fn at(&self, x: isize, y: isize) -> Option<usize> {
+        (x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h)
+            .then(|| y as usize * self.w + x as usize)
+    }
+
+    /// The conductance between cell `i` and its neighbour `dx, dy` (one step on one axis).
+    fn link(&self, x: isize, y: isize, dx: isize, dy: isize) -> f32 {
+        let (ox, oy) = (x + dx.min(0), y + dy.min(0));
+        self.at(ox, oy).map_or(0.0, |j| if dx != 0 { self.links[j][0] } else { self.links[j][1] })
+    }
+
+    /// The level after `steps` finite-volume steps: the flux through each link over the
+    /// cell's mass (a cell that is half background changes twice as fast, as its pixels
+    /// would), the mass raised where needed to keep the step stable. At full resolution
+    /// (masses 1) this is the plain step.
+    fn diffused(mut self, steps: u32) -> Level {
+        let mut next = self.g.clone();
+        for _ in 0..steps {
+            let level = &self;
+            next.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| {
+                for (x, o) in row.iter_mut().enumerate() {
+                    *o = level.stepped(x as isize, y as isize);
+                }
+            });
+            std::mem::swap(&mut self.g, &mut next);
+        }
+        self
+    }
+
+    /// One step of the cell at (x, y).
+    fn stepped(&self, x: isize, y: isize) -> [f32; 2] {
+        let gp = self.g[y as usize * self.w + x as usize];
+        let (mut sum, mut open) = ([0.0f32; 2], 0.0f32);
+        // Same order as the shader: left, right, up, down.
+        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+            let k = self.link(x, y, dx, dy);
+            if k > 0.0 {
+                let q = self.g[self.at(x + dx, y + dy).expect("a linked cell")];
+                sum = [sum[0] + k * (q[0] - gp[0]), sum[1] + k * (q[1] - gp[1])];
+                open += k;
+            }
+        }
+        if open <= 0.0 {
+            return gp;
+        }
+        let rate = 0.25 / self.mass[y as usize * self.w + x as usize].max(0.25 * open);
+        [gp[0] + rate * sum[0], gp[1] + rate * sum[1]]
+    }
+
+    /// Which of the 2x2 cells at (x, y) (even) the coarser cell stands for: of the groups
+    /// of surface cells that its inner links join, the one with the most mass. A cell that
+    /// a silhouette or crease splits would otherwise mix both sides; the cells left out
+    /// take their values from their neighbours when the pyramid comes back up.
+    fn members(&self, x: isize, y: isize) -> [bool; 4] {
+        let mass = [(0, 0), (1, 0), (0, 1), (1, 1)]
+            .map(|(dx, dy)| self.at(x + dx, y + dy).map_or(0.0, |j| self.mass[j]));
+        // Inner links: top, bottom, left, right.
+        let open = [
+            (0, 1, self.link(x, y, 1, 0)),
+            (2, 3, self.link(x, y + 1, 1, 0)),
+            (0, 2, self.link(x, y, 0, 1)),
+            (1, 3, self.link(x + 1, y, 0, 1)),
+        ];
+        let mut group = [0usize, 1, 2, 3];
+        for _ in 0..2 {
+            for &(a, b, k) in &open {
+                if k > 0.0 && mass[a] > 0.0 && mass[b] > 0.0 {
+                    let low = group[a].min(group[b]);
+                    (group[a], group[b]) = (low, low);
+                }
+            }
+        }
+        let weight = |g: usize| (0..4).filter(|&i| group[i] == g).map(|i| mass[i]).sum::<f32>();
+        let best = (0..4).fold(0, |best, g| if weight(g) > weight(best) { g } else { best });
+        [0, 1, 2, 3].map(|i| mass[i] > 0.0 && group[i] == best)
+    }
+
+    /// `analysis.diffusion.coarsen`: the level of 2x2 cells, and which cells of this
+    /// level each stands for ([`Level::members`]). g is its members' mean weighted by mass,
+    /// the mass their mean over the four; a link is the mean of the two it stands for (the
+    /// open share of the border), counting those between members only.
+    fn coarsened(&mut self) -> Level {
+        let (w, h) = (self.w.div_ceil(2), self.h.div_ceil(2));
+        let members: Vec<[bool; 4]> = (0..w * h)
+            .into_par_iter()
+            .map(|i| self.members(2 * (i % w) as isize, 2 * (i / w) as isize))
+            .collect();
+        let level = &*self;
+        let cells: Vec<_> = (0..w * h)
+            .into_par_iter()
+            .map(|i| {
+                let (cx, cy) = (i % w, i / w);
+                let (x, y) = (2 * cx as isize, 2 * cy as isize);
+                let (mut sum, mut mass) = ([0.0f32; 2], 0.0f32);
+                for (k, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+                    if let Some(j) = level.at(x + dx, y + dy).filter(|_| members[i][k]) {
+                        let m = level.mass[j];
+                        sum = [sum[0] + m * level.g[j][0], sum[1] + m * level.g[j][1]];
+                        mass += m;
+                    }
+                }
+                let g = if mass > 0.0 { [sum[0] / mass, sum[1] / mass] } else { [0.0; 2] };
+                // Right: this cell's children 1 and 3 to the neighbour's 0 and 2; down: 2 and 3 to 0 and 1.
+                let border = |next: Option<usize>, pairs: [(usize, usize, isize, isize); 2], (dx, dy)| {
+                    next.map_or(0.0, |n| {
+                        let open = pairs.iter().filter(|&&(a, b, ..)| members[i][a] && members[n][b]);
+                        0.5 * open.map(|&(.., ox, oy)| level.link(x + ox, y + oy, dx, dy)).sum::<f32>()
+                    })
+                };
+                let right = border((cx + 1 < w).then_some(i + 1), [(1, 0, 1, 0), (3, 2, 1, 1)], (1, 0));
+                let down = border((cy + 1 < h).then_some(i + w), [(2, 0, 0, 1), (3, 1, 1, 1)], (0, 1));
+                (g, [right, down], 0.25 * mass)
+            })
+            .collect();
+        self.member = vec![false; self.w * self.h];
+        for (i, m) in members.iter().enumerate() {
+            let (x, y) = (2 * (i % w) as isize, 2 * (i / w) as isize);
+            for (k, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+                if let Some(j) = self.at(x + dx, y + dy) {
+                    self.member[j] = m[k];
+                }
+            }
+        }
+        let mut out = Level::empty(w, h);
+        for (g, l, m) in cells {
+            out.g.push(g);
+            out.links.push(l);
+            out.mass.push(m);
+        }
+        out
+    }
+
+    fn empty(w: usize, h: usize) -> Level {
+        let n = w * h;
+        Level {
+            w,
+            h,
+            g: Vec::with_capacity(n),
+            links: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+            member: Vec::new(),
+        }
+    }
+
+    /// The value at this (finer) level's member cell (x, y) interpolated from `coarse`:
+    /// bilinear over its parent and the parent's three neighbours towards it, each weighted
+    /// by its mass and only if linked to the parent (the diagonal one through either
+    /// side), so no value comes from across a silhouette or crease. `None` for a cell
+    /// outside, or one that its parent does not stand for.
+    fn interpolated(&self, coarse: &Level, x: isize, y: isize) -> Option<[f32; 2]> {
+        self.at(x, y).filter(|&i| self.member[i])?;
+        let (px, py) = (x.div_euclid(2), y.div_euclid(2));
+        let (sx, sy) = (if x % 2 == 1 { 1 } else { -1 }, if y % 2 == 1 { 1 } else { -1 });
+        let side_x = coarse.link(px, py, sx, 0) > 0.0;
+        let side_y = coarse.link(px, py, 0, sy) > 0.0;
+        let diagonal = (side_x && coarse.link(px + sx, py, 0, sy) > 0.0)
+            || (side_y && coarse.link(px, py + sy, sx, 0) > 0.0);
+        let (mut sum, mut weight) = ([0.0f32; 2], 0.0f32);
+        for (dx, dy, b, linked) in
+            [(0, 0, 9.0, true), (sx, 0, 3.0, side_x), (0, sy, 3.0, side_y), (sx, sy, 1.0, diagonal)]
+        {
+            if let Some(j) = coarse.at(px + dx, py + dy).filter(|_| linked) {
+                let k = b * coarse.mass[j];
+                sum = [sum[0] + k * coarse.g[j][0], sum[1] + k * coarse.g[j][1]];
+                weight += k;
+            }
+        }
+        (weight > 0.0).then(|| [sum[0] / weight, sum[1] / weight])
+    }
+
+    /// `analysis.diffusion.prolong`: this level (coarsened from, not diffused) with each member
+    /// cell interpolated from `coarse`. A surface cell that no coarser cell stands for
+    /// takes the mean of its linked neighbours' interpolations, or keeps its own value
+    /// where none has one.
+    fn prolonged(self, coarse: &Level) -> Level {
+        let g = (0..self.w * self.h)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = ((i % self.w) as isize, (i / self.w) as isize);
+                if self.mass[i] <= 0.0 {
+                    return self.g[i];
+                }
+                if let Some(v) = self.interpolated(coarse, x, y) {
+                    return v;
+                }
+                let (mut sum, mut weight) = ([0.0f32; 2], 0.0f32);
+                for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                    let k = self.link(x, y, dx, dy);
+                    if let Some(v) = self.interpolated(coarse, x + dx, y + dy).filter(|_| k > 0.0) {
+                        sum = [sum[0] + k * v[0], sum[1] + k * v[1]];
+                        weight += k;
+                    }
+                }
+                if weight > 0.0 {
+                    [sum[0] / weight, sum[1] / weight]
+                } else {
+                    self.g[i]
+                }
+            })
+            .collect();
+        Level { g, ..self }
+    }
+}
+
+/// The diffusion coarse to fine: coarsen `p.levels` times, diffuse the coarsest, then
+/// interpolate and smooth level by level back to full resolution.
+fn coarse_to_fine(full: Level, p: Pyramid) -> Level {
+    let mut levels = vec![full];
+    for _ in 0..p.levels {
+        let next = levels.last_mut().expect("one level").coarsened();
+        levels.push(next);
+    }
+    let mut coarse = levels.pop().expect("the coarsest level").diffused(p.coarse_steps);
+    while let Some(level) = levels.pop() {
+        coarse = level.prolonged(&coarse).diffused(SMOOTH_STEPS);
+    }
+    coarse
 }
 
 /// One row of one diffusion step; neighbours outside the image have c = 0 (no flux).

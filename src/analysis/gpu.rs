@@ -1,7 +1,7 @@
 //! GPU orchestration of the analysis passes: pipelines are compiled once per device
 //! ([`AnalysisPasses::new`]); [`AnalysisPasses::run`] records edges, diffusion and hessian.
 
-use super::{AnalysisParams, Descriptor};
+use super::{AnalysisParams, Descriptor, Pyramid, SMOOTH_STEPS};
 use crate::error::Result;
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::compute::{self, bind, storage, texture, uniform, TEXEL_BYTES, WORKGROUP};
@@ -65,7 +65,7 @@ impl GpuDescriptor {
     }
 }
 
-/// The three compiled compute pipelines and their layouts.
+/// The three compiled compute pipelines and their layouts, and the diffusion's pyramid.
 pub struct AnalysisPasses {
     edges: wgpu::ComputePipeline,
     diffusion: wgpu::ComputePipeline,
@@ -74,6 +74,251 @@ pub struct AnalysisPasses {
     diffusion_layout: wgpu::BindGroupLayout,
     step_layout: wgpu::BindGroupLayout,
     hessian_layout: wgpu::BindGroupLayout,
+    pyramid: PyramidPasses,
+}
+
+/// The uniform of diffusion_pyramid.wgsl: the sizes of a finer and a coarser level.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct Pair {
+    fine: [u32; 2],
+    coarse: [u32; 2],
+    fine_full: u32,
+    pad: [u32; 3],
+}
+
+crate::mirrors_wgsl!(
+    PAIR_MIRROR,
+    Pair,
+    32,
+    "Pair",
+    "diffusion_pyramid.wgsl",
+    include_str!("../../shaders/diffusion_pyramid.wgsl")
+);
+
+/// The pyramid's pipelines (one per entry point of diffusion_pyramid.wgsl) and their
+/// layouts, each holding only the bindings its entry point reads or writes.
+struct PyramidPasses {
+    members: (wgpu::ComputePipeline, wgpu::BindGroupLayout),
+    coarsen: (wgpu::ComputePipeline, wgpu::BindGroupLayout),
+    step: (wgpu::ComputePipeline, wgpu::BindGroupLayout),
+    prolong: (wgpu::ComputePipeline, wgpu::BindGroupLayout),
+}
+
+/// The bindings of diffusion_pyramid.wgsl.
+const PAIR: u32 = 0;
+const FINE: u32 = 1;
+const FINE_MASS: u32 = 2;
+const FINE_MEMBER: u32 = 3;
+const COARSE: u32 = 4;
+const COARSE_MASS: u32 = 5;
+const COARSE_MASK: u32 = 6;
+const OUT: u32 = 7;
+
+impl PyramidPasses {
+    fn new(gpu: &Gpu) -> Self {
+        let label = "lightwarp.analysis.diffusion.pyramid";
+        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/diffusion_pyramid.wgsl").into()),
+        });
+        let entry = |name: &str, bindings: &[(u32, bool)]| {
+            let mut entries = vec![uniform(PAIR, false)];
+            entries.extend(bindings.iter().map(|&(b, read_only)| storage(b, read_only)));
+            let layout = layout(gpu, &format!("diffusion.{name}"), &entries);
+            let label = format!("lightwarp.analysis.diffusion.{name}");
+            (compute::pipeline_with(gpu, &label, &module, name, &[&layout]), layout)
+        };
+        PyramidPasses {
+            members: entry("members", &[(FINE, true), (FINE_MASS, true), (COARSE_MASK, false)]),
+            coarsen: entry(
+                "coarsen",
+                &[
+                    (FINE, true),
+                    (FINE_MASS, true),
+                    (FINE_MEMBER, false),
+                    (COARSE_MASS, false),
+                    (COARSE_MASK, false),
+                    (OUT, false),
+                ],
+            ),
+            step: entry("step", &[(FINE, true), (FINE_MASS, true), (OUT, false)]),
+            prolong: entry(
+                "prolong",
+                &[
+                    (FINE, true),
+                    (FINE_MASS, true),
+                    (FINE_MEMBER, false),
+                    (COARSE, true),
+                    (COARSE_MASS, false),
+                    (OUT, false),
+                ],
+            ),
+        }
+    }
+}
+
+/// A bind group of explicitly numbered buffers.
+fn bind_buffers(
+    gpu: &Gpu,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[(u32, &wgpu::Buffer)],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .map(|&(binding, b)| wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() })
+        .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
+}
+
+/// One coarse level of the pyramid on the GPU: its size, cells (two, to ping-pong: the
+/// coarsened level is the first), masses, the member masks of its cells, and the
+/// membership of the finer level's cells.
+struct GpuLevel {
+    size: (u32, u32),
+    cells: [wgpu::Buffer; 2],
+    mass: wgpu::Buffer,
+    mask: wgpu::Buffer,
+}
+
+/// Records a [`Pyramid`] of the diffusion in `pass`: the level-0 state is `state[0]`
+/// (after analysis.edges) and the result lands in `state[1]`, after `diffusion`'s
+/// [`SMOOTH_STEPS`] at full resolution.
+struct PyramidRun<'a> {
+    gpu: &'a Gpu,
+    passes: &'a AnalysisPasses,
+    levels: Vec<GpuLevel>,
+    members: Vec<wgpu::Buffer>,
+    dummy: wgpu::Buffer,
+}
+
+impl<'a> PyramidRun<'a> {
+    fn new(gpu: &'a Gpu, passes: &'a AnalysisPasses, (w, h): (u32, u32), p: Pyramid) -> Self {
+        let buffer = |label: &str, n: u64, bytes: u64| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (n * bytes).max(16),
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let mut size = (w, h);
+        let mut members = Vec::new();
+        let mut levels = Vec::new();
+        for _ in 0..p.levels {
+            members.push(buffer("lightwarp.analysis.diffusion.member", size.0 as u64 * size.1 as u64, 4));
+            size = (size.0.div_ceil(2), size.1.div_ceil(2));
+            let n = size.0 as u64 * size.1 as u64;
+            levels.push(GpuLevel {
+                size,
+                cells: [0, 1].map(|_| buffer("lightwarp.analysis.diffusion.cells", n, TEXEL_BYTES)),
+                mass: buffer("lightwarp.analysis.diffusion.mass", n, 4),
+                mask: buffer("lightwarp.analysis.diffusion.mask", n, 4),
+            });
+        }
+        let dummy = buffer("lightwarp.analysis.diffusion.none", 4, 4);
+        PyramidRun { gpu, passes, levels, members, dummy }
+    }
+
+    fn pair(&self, fine: (u32, u32), coarse: (u32, u32), fine_full: bool) -> wgpu::Buffer {
+        let pair = Pair {
+            fine: [fine.0, fine.1],
+            coarse: [coarse.0, coarse.1],
+            fine_full: fine_full as u32,
+            pad: [0; 3],
+        };
+        self.gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lightwarp.analysis.diffusion.pair"),
+            contents: bytemuck::bytes_of(&pair),
+            usage: wgpu::BufferUsages::UNIFORM,
+        })
+    }
+
+    /// Bind groups for every dispatch, in order, with their pipelines and sizes; the full
+    /// resolution's smoothing steps are left to the caller.
+    fn dispatches(
+        &self,
+        full: (u32, u32),
+        state: &[wgpu::Buffer; 2],
+        coarse_steps: u32,
+    ) -> Vec<(&'a wgpu::ComputePipeline, wgpu::BindGroup, (u32, u32))> {
+        let passes = &self.passes.pyramid;
+        let mut out = Vec::new();
+        let n = self.levels.len();
+        // Level ℓ's cells before its steps, size and mass (full resolution: the state, no mass).
+        let fine = |l: usize| {
+            if l == 0 {
+                (&state[0], full, &self.dummy)
+            } else {
+                let lv = &self.levels[l - 1];
+                (&lv.cells[0], lv.size, &lv.mass)
+            }
+        };
+        for l in 0..n {
+            let (cells, size, mass) = fine(l);
+            let coarse = &self.levels[l];
+            let pair = self.pair(size, coarse.size, l == 0);
+            let members = bind_buffers(
+                self.gpu,
+                &passes.members.1,
+                &[(PAIR, &pair), (FINE, cells), (FINE_MASS, mass), (COARSE_MASK, &coarse.mask)],
+            );
+            out.push((&passes.members.0, members, coarse.size));
+            let coarsen = bind_buffers(
+                self.gpu,
+                &passes.coarsen.1,
+                &[
+                    (PAIR, &pair),
+                    (FINE, cells),
+                    (FINE_MASS, mass),
+                    (FINE_MEMBER, &self.members[l]),
+                    (COARSE_MASS, &coarse.mass),
+                    (COARSE_MASK, &coarse.mask),
+                    (OUT, &coarse.cells[0]),
+                ],
+            );
+            out.push((&passes.coarsen.0, coarsen, coarse.size));
+        }
+        // Steps on a coarse level, ping-ponging from cells[from]; returns where they end.
+        let steps = |out: &mut Vec<_>, level: &GpuLevel, from: usize, count: u32| {
+            let pair = self.pair(level.size, (0, 0), false);
+            for s in 0..count as usize {
+                let (a, b) = (&level.cells[(from + s) % 2], &level.cells[(from + s + 1) % 2]);
+                let bind = bind_buffers(
+                    self.gpu,
+                    &passes.step.1,
+                    &[(PAIR, &pair), (FINE, a), (FINE_MASS, &level.mass), (OUT, b)],
+                );
+                out.push((&passes.step.0, bind, level.size));
+            }
+            (from + count as usize) % 2
+        };
+        let mut at = steps(&mut out, &self.levels[n - 1], 0, coarse_steps);
+        for l in (0..n).rev() {
+            let coarse = &self.levels[l];
+            let (cells, size, mass) = fine(l);
+            let target = if l == 0 { &state[1] } else { &self.levels[l - 1].cells[1] };
+            let pair = self.pair(size, coarse.size, l == 0);
+            let prolong = bind_buffers(
+                self.gpu,
+                &passes.prolong.1,
+                &[
+                    (PAIR, &pair),
+                    (FINE, cells),
+                    (FINE_MASS, mass),
+                    (FINE_MEMBER, &self.members[l]),
+                    (COARSE, &coarse.cells[at]),
+                    (COARSE_MASS, &coarse.mass),
+                    (OUT, target),
+                ],
+            );
+            out.push((&passes.prolong.0, prolong, size));
+            if l > 0 {
+                at = steps(&mut out, &self.levels[l - 1], 1, SMOOTH_STEPS);
+            }
+        }
+        out
+    }
 }
 
 fn pipeline(
@@ -116,6 +361,7 @@ impl AnalysisPasses {
             diffusion_layout,
             step_layout,
             hessian_layout,
+            pyramid: PyramidPasses::new(gpu),
         }
     }
 
@@ -132,9 +378,15 @@ impl AnalysisPasses {
         let (w, h) = (gb.width(), gb.height());
         let importance = params.importance_values(w, h)?;
         let u = params.uniforms(w, h, gb.footprint, importance.is_some());
-        let bufs = Buffers::new(gpu, &u, importance.as_deref(), w, h);
-        let binds = self.bind_groups(gpu, gb, &bufs);
-        let steps = u.iterations;
+        let pyramid = params.pyramid(u.iterations);
+        // Steps at full resolution: all of them, or the pyramid's smoothing after its last
+        // level (which leaves the state in state[1]).
+        let (steps, first) = pyramid.map_or((u.iterations, 0), |_| (SMOOTH_STEPS, 1));
+        let last = (first + steps as usize) % 2;
+        let bufs = Buffers::new(gpu, &u, importance.as_deref(), (w, h), steps);
+        let binds = self.bind_groups(gpu, gb, &bufs, last);
+        let run = pyramid.map(|p| (PyramidRun::new(gpu, self, (w, h), p), p.coarse_steps));
+        let coarse = run.as_ref().map(|(r, n)| r.dispatches((w, h), &bufs.state, *n)).unwrap_or_default();
         let groups = (w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP));
         // diffusion.wgsl: each invocation walks a block of BLOCK.0 x BLOCK.1 pixels.
         let diffusion_groups =
@@ -162,9 +414,14 @@ impl AnalysisPasses {
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         stage(&mut enc, "lightwarp.analysis.diffusion", &|pass| {
+            for (pipeline, bind, size) in &coarse {
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+            }
             pass.set_pipeline(&self.diffusion);
             for s in 0..steps {
-                pass.set_bind_group(0, &binds.ping_pong[(s % 2) as usize], &[]);
+                pass.set_bind_group(0, &binds.ping_pong[(first + s as usize) % 2], &[]);
                 pass.set_bind_group(1, &binds.step, &[(s as u64 * STEP_STRIDE) as u32]);
                 pass.dispatch_workgroups(diffusion_groups.0, diffusion_groups.1, 1);
             }
@@ -175,7 +432,6 @@ impl AnalysisPasses {
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         });
         gpu.queue.submit([enc.finish()]);
-        let last = (steps % 2) as usize;
         let Buffers { edges, state, curv, .. } = bufs;
         Ok(GpuDescriptor {
             width: w,
@@ -186,8 +442,9 @@ impl AnalysisPasses {
         })
     }
 
-    /// The bind groups of the three stages over `bufs`.
-    fn bind_groups(&self, gpu: &Gpu, gb: &GpuGBuffer, bufs: &Buffers) -> BindGroups {
+    /// The bind groups of the three stages over `bufs`; the diffusion ends in
+    /// `state[last]`.
+    fn bind_groups(&self, gpu: &Gpu, gb: &GpuGBuffer, bufs: &Buffers, last: usize) -> BindGroups {
         let gb_view = gb.texture.create_view(&Default::default());
         let edges = bind(
             gpu,
@@ -220,7 +477,6 @@ impl AnalysisPasses {
                 }),
             }],
         });
-        let last = (bufs.steps % 2) as usize;
         let hessian = bind(
             gpu,
             &self.hessian_layout,
@@ -240,14 +496,20 @@ struct Buffers {
     params: wgpu::Buffer,
     importance: wgpu::Buffer,
     step: wgpu::Buffer,
-    steps: u32,
     edges: wgpu::Buffer,
     state: [wgpu::Buffer; 2],
     curv: wgpu::Buffer,
 }
 
 impl Buffers {
-    fn new(gpu: &Gpu, u: &super::Uniforms, importance: Option<&[f32]>, w: u32, h: u32) -> Buffers {
+    /// The buffers of a run whose diffusion takes `steps` steps at full resolution.
+    fn new(
+        gpu: &Gpu,
+        u: &super::Uniforms,
+        importance: Option<&[f32]>,
+        (w, h): (u32, u32),
+        steps: u32,
+    ) -> Buffers {
         let device = &gpu.device;
         let init = |label: &str, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -265,7 +527,6 @@ impl Buffers {
                 mapped_at_creation: false,
             })
         };
-        let steps = u.iterations;
         // One step index every STEP_STRIDE bytes, picked by a dynamic offset.
         let step_data: Vec<u8> = (0..steps.max(1))
             .flat_map(|s| {
@@ -282,7 +543,6 @@ impl Buffers {
                 wgpu::BufferUsages::STORAGE,
             ),
             step: init("lightwarp.analysis.diffusion.step", &step_data, wgpu::BufferUsages::UNIFORM),
-            steps,
             edges: buffer("lightwarp.analysis.edges"),
             state: [buffer("lightwarp.analysis.state0"), buffer("lightwarp.analysis.state1")],
             curv: buffer("lightwarp.analysis.curv"),

@@ -52,6 +52,8 @@ pub struct AnalysisParams {
     pub crease_angle: (f32, f32),
     /// Per-pixel importance.
     pub importance: Importance,
+    /// Every step at full resolution, or a pyramid for long diffusions.
+    pub diffusion: DiffusionMode,
     /// Where the G-buffer lies in the whole frame, when it is a tile's window
     /// ([`crate::tiles`]): the frame's height sets the units and the iteration count, and
     /// the importance is the frame's.
@@ -77,8 +79,84 @@ impl Default for AnalysisParams {
             silhouette_slope: (4.0, 12.0),
             crease_angle: (15.0, 30.0),
             importance: Importance::Uniform,
+            diffusion: DiffusionMode::Auto,
             window: None,
         }
+    }
+}
+
+/// How the diffusion reaches its scale.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DiffusionMode {
+    /// Exact up to [`PYRAMID_ABOVE`] steps; beyond, a [`Pyramid`] (the same blur at a cost
+    /// per pixel that does not grow with it), unless an importance map asks for per-pixel
+    /// step counts.
+    #[default]
+    Auto,
+    /// Every step at full resolution, as Algorithm 1 runs it: the cost grows as the
+    /// square of the frame's height.
+    Exact,
+}
+
+/// Steps the diffusion runs at full resolution before [`DiffusionMode::Auto`] takes a
+/// pyramid: the default scale's count at about 1130 pixels of frame height.
+pub const PYRAMID_ABOVE: u32 = 64;
+
+/// The most steps a pyramid runs at its coarsest level: it takes as few levels as keep
+/// the steps at most this (each level's cells are where a barrier that splits them costs
+/// accuracy), while the coarsest level's cost, under a quarter of a full-resolution step
+/// per step, stays below the exact diffusion's at [`PYRAMID_ABOVE`].
+pub const COARSE_STEPS: u32 = 256;
+
+/// Steps of the plain diffusion at each finer level of a pyramid, after the coarser
+/// level's values are interpolated onto it: they smooth the interpolation's kinks, which
+/// the Hessian (a derivative) would otherwise show as cell-sized facets.
+pub const SMOOTH_STEPS: u32 = 4;
+
+/// A diffusion run coarse to fine (ARCHITECTURE.md, "The diffusion's pyramid"): g and the
+/// conductance are restricted `levels` times by 2x2 cells (g averaged by conductance, the
+/// conductance the cell's smallest, so a barrier stays one), the coarsest level diffuses
+/// `coarse_steps`, and each finer level interpolates the coarser one's values from the
+/// cells that are not barriers and smooths them by [`SMOOTH_STEPS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pyramid {
+    /// Levels below full resolution: the coarsest cells are 2^levels pixels a side.
+    pub levels: u32,
+    /// Steps at the coarsest level.
+    pub coarse_steps: u32,
+}
+
+impl Pyramid {
+    /// The pyramid whose blur matches `steps` exact ones, or `None` when they are few
+    /// enough to run. The variances add up to the exact steps' N/2 pixels² per axis:
+    /// `coarse_steps`·4^L/2 at the coarsest level, `SMOOTH_STEPS`·4^ℓ/2 at each finer level ℓ,
+    /// about (4^L − 1)/12 for the restriction's cells and 4^(ℓ+1)/6 for each interpolation.
+    pub fn for_steps(steps: u32) -> Option<Pyramid> {
+        if steps <= PYRAMID_ABOVE {
+            return None;
+        }
+        let mut levels = 1;
+        while steps >> (2 * levels) > COARSE_STEPS {
+            levels += 1;
+        }
+        let cells = 4f64.powi(levels as i32);
+        let extra = (cells - 1.0) * (1.0 / 12.0 + SMOOTH_STEPS as f64 / 6.0 + 2.0 / 9.0);
+        let coarse_steps = ((steps as f64 / 2.0 - extra) * 2.0 / cells).round().max(1.0) as u32;
+        Some(Pyramid { levels, coarse_steps })
+    }
+
+    /// The side of the coarsest cells in pixels: windows of tiles start on multiples of it,
+    /// so their cells are the frame's.
+    pub fn cell(&self) -> u32 {
+        1 << self.levels
+    }
+
+    /// How far (pixels) a value reaches back into g0: the coarse steps (truncated at
+    /// 7 standard deviations, as [`AnalysisParams::reach`] explains), and at every level its
+    /// smoothing, its interpolation's neighbour cell and the restriction's own cell.
+    pub fn reach(&self) -> u32 {
+        let coarse = (7.0 * (self.coarse_steps as f32 / 2.0).sqrt()).ceil() as u32;
+        self.cell() * (coarse.min(self.coarse_steps) + SMOOTH_STEPS + 3)
     }
 }
 
@@ -130,6 +208,23 @@ impl AnalysisParams {
         Ok(())
     }
 
+    /// The pyramid the diffusion takes for `steps` full-scale steps, if any.
+    pub fn pyramid(&self, steps: u32) -> Option<Pyramid> {
+        let uniform = matches!(self.importance, Importance::Uniform);
+        (self.diffusion == DiffusionMode::Auto && uniform).then(|| Pyramid::for_steps(steps)).flatten()
+    }
+
+    /// The pyramid of a frame `height` pixels tall, if any.
+    pub fn pyramid_for(&self, height: u32) -> Option<Pyramid> {
+        self.pyramid(self.iterations_for(height))
+    }
+
+    /// What tile windows of a frame `height` pixels tall must start on a multiple of
+    /// (pixels): the pyramid's coarsest cell, else 1.
+    pub fn alignment(&self, height: u32) -> u32 {
+        self.pyramid_for(height).map_or(1, |p| p.cell())
+    }
+
     /// Diffusion iterations at full scale for an image `height` pixels tall: the explicit
     /// 4-neighbour step with rate 1/4 blurs like a Gaussian of variance N/2 pixels².
     pub fn iterations_for(&self, height: u32) -> u32 {
@@ -167,6 +262,9 @@ impl AnalysisParams {
     /// 7 standard deviations it weighs e⁻²⁴·⁵ ≈ 2·10⁻¹¹, far below f32's resolution, so the
     /// reach is the smaller of the two.
     pub fn reach(&self, height: u32) -> u32 {
+        if let Some(p) = self.pyramid_for(height) {
+            return 2 + p.reach();
+        }
         let n = self.iterations_for(height);
         let truncated = (7.0 * self.blur_radius(height)).ceil() as u32;
         2 + n.min(truncated)

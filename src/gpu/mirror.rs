@@ -21,6 +21,7 @@ pub fn all() -> Vec<Mirror> {
     vec![
         crate::analysis::MIRROR,
         crate::analysis::gpu::STEP_MIRROR,
+        crate::analysis::gpu::PAIR_MIRROR,
         crate::gbuffer::MIRROR,
         crate::occlusion::gpu::MIRROR,
         crate::shading::gpu::MIRROR,

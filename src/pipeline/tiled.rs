@@ -50,12 +50,13 @@ impl ViewSpec {
         // The picture itself stays whole on the host (and its encoding beside it).
         crate::files::check_budget(self.size, w as u64 * h as u64 * PICTURE_BYTES_PER_PIXEL, "the picture")?;
         // What rounding in `Plan::new` may add to the halos, on both sides.
-        let margin = 2 * (halo + 2 * scale) + 2 * (output_halo + 1) * scale;
+        let align = self.analysis.alignment(h * scale);
+        let margin = 2 * (halo + 2 * scale * align) + 2 * (output_halo + 2 * align) * scale;
         // Tiles of TILE_MEMORY, or larger where the halo would take more than half of them.
         let window =
             engine.largest_window(TILE_MEMORY)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
         let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
-        let plan = Plan::new(self.size, scale, side, output_halo, halo);
+        let plan = Plan::new(self.size, scale, side, output_halo, halo, align);
         let (ww, wh) = plan.largest_window();
         engine.check_size(ww, wh).map_err(|e| {
             let why = e.to_string().replace(&format!("--size {ww}x{wh} "), "");

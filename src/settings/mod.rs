@@ -162,6 +162,7 @@ settings! {
     analysis: AnalysisSettings {
         scale: f32 = 0.005, 0 ..= 0.1; "scale", "Feature scale: the diffusion's blur radius as a fraction of the image height";
         iterations: Option<u32> = None, 0 ..= 10000; "iterations", "Diffusion iterations (overrides --scale)";
+        diffusion: crate::analysis::DiffusionMode = crate::analysis::DiffusionMode::Auto; "diffusion", "auto (beyond 64 steps, a pyramid: the same blur at a cost per pixel that does not grow with --scale or the size) or exact (every step at full resolution, the paper's; slow at print sizes)";
         device: AnalysisDevice = AnalysisDevice::Auto; "analysis", "Where the analysis and quantization run: auto (the CPU twin on software adapters), gpu or cpu";
         focus: Option<Vec2> = None; "focus", "Keep fine detail around X,Y (fractions of width and height, 0,0 top left)";
         focus_radius: f32 = 0.25, 1e-6 ..= 1e6; "focus-radius", "Radius of the focus, as a fraction of the image height";
@@ -386,6 +387,7 @@ impl Settings {
                 scale: a.scale,
                 iterations: a.iterations,
                 importance,
+                diffusion: a.diffusion,
                 ..Default::default()
             },
             device: a.device,

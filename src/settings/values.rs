@@ -355,6 +355,8 @@ choices!(UpAxis, "y or z", UpAxis::Y => "y", UpAxis::Z => "z");
 choices!(Tonemap, "filmic or clamp", Tonemap::Filmic => "filmic", Tonemap::Clamp => "clamp");
 choices!(AnalysisDevice, "auto, gpu or cpu",
     AnalysisDevice::Auto => "auto", AnalysisDevice::Gpu => "gpu", AnalysisDevice::Cpu => "cpu");
+choices!(crate::analysis::DiffusionMode, "auto or exact",
+    crate::analysis::DiffusionMode::Auto => "auto", crate::analysis::DiffusionMode::Exact => "exact");
 choices!(NormalEncoding, "auto, linear, srgb or signed",
     NormalEncoding::Auto => "auto", NormalEncoding::Linear => "linear",
     NormalEncoding::Srgb => "srgb", NormalEncoding::Signed => "signed");
