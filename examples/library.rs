@@ -95,5 +95,5 @@ fn main() -> lightwarp::Result<()> {
 
 /// Writing is a separate step: here through lightwarp's atomic PNG writer.
 fn save(picture: &image::RgbaImage, path: &std::path::Path) -> lightwarp::Result<()> {
-    lightwarp::export::write_files(&[(path, lightwarp::export::encode_png(path, picture)?)])
+    lightwarp::export::write_files(&[(path, lightwarp::export::FileData::Png(picture.clone()))])
 }

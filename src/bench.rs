@@ -162,8 +162,8 @@ fn stylize_stages(engine: &Engine, gb: &crate::GBuffer) -> Result<Vec<(&'static 
     let found = lines::extract(gb, &LineParams::default());
     let t_extract = t.elapsed();
     let t = Instant::now();
-    let canvas = image::RgbaImage::new(gb.width, gb.height);
-    let _ = lines::stroke::draw_over(&canvas, &found, &LineStyle::default());
+    let mut canvas = image::RgbaImage::new(gb.width, gb.height);
+    lines::stroke::draw_over(&mut canvas, &found, &LineStyle::default());
     let t_stroke = t.elapsed();
     Ok(vec![
         ("gpu quantize: Lab, 3 bilateral, DoG, quantize", t_full),
@@ -204,7 +204,7 @@ fn view_stages(desc: &crate::Descriptor, gb: &crate::GBuffer) -> Vec<(&'static s
     let params = hatch::HatchParams { which: Hatch::U, spacing: 6.0, range: 8.0 };
     let strokes = hatch::trace(desc, gb, &params, 1);
     let traced = t.elapsed();
-    let _ = hatch::paint(&image::RgbaImage::new(gb.width, gb.height), &strokes);
+    hatch::paint(&mut image::RgbaImage::new(gb.width, gb.height), &strokes);
     rows.push(("cpu view.hatch u: seed and trace", traced));
     rows.push(("cpu view.hatch u: seed, trace and stroke", t.elapsed()));
     let t = Instant::now();

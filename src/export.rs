@@ -1,6 +1,7 @@
 //! **export**: PNG (8-bit sRGB with alpha) and float32 OpenEXR with named channels.
-//! Every file is encoded in memory, written to a temporary file beside the target and
-//! renamed over it, so a failure never leaves a half-written file behind.
+//! Every file is written to a temporary file beside the target and renamed over it, so a
+//! failure never leaves a half-written file behind. A picture's PNG is encoded while it is
+//! written ([`FileData::Png`]), so no encoded copy of a print-size picture is held.
 
 use crate::analysis::Descriptor;
 use crate::error::{Error, Result};
@@ -9,9 +10,54 @@ use image::RgbaImage;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// What a file holds before it is written.
+#[derive(Clone, Debug)]
+pub enum FileData {
+    /// Bytes made in memory.
+    Bytes(Vec<u8>),
+    /// A picture, encoded as PNG into the file as it is written.
+    Png(RgbaImage),
+}
+
+impl From<Vec<u8>> for FileData {
+    fn from(bytes: Vec<u8>) -> Self {
+        FileData::Bytes(bytes)
+    }
+}
+
+impl FileData {
+    /// Writes the content to `out`; a PNG's encoder errors come back as I/O errors.
+    fn write_to(&self, out: &mut impl Write) -> std::io::Result<()> {
+        match self {
+            FileData::Bytes(b) => out.write_all(b),
+            FileData::Png(img) => write_png(out, img).map_err(|e| match e {
+                png::EncodingError::IoError(e) => e,
+                other => std::io::Error::other(format!("PNG encoding failed: {other}")),
+            }),
+        }
+    }
+}
+
+/// Encodes `img` as PNG into `out`, a few rows at a time (the same settings as
+/// [`encode_png`]).
+fn write_png(out: &mut impl Write, img: &RgbaImage) -> std::result::Result<(), png::EncodingError> {
+    let mut enc = png::Encoder::new(out, img.width(), img.height());
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Balanced);
+    enc.set_filter(png::Filter::Adaptive);
+    let mut writer = enc.write_header()?;
+    let mut stream = writer.stream_writer()?;
+    for rows in img.as_raw().chunks(1 << 20) {
+        stream.write_all(rows)?;
+    }
+    stream.finish()?;
+    writer.finish()
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_files(&[(path, bytes.to_vec())])
+    write_files(&[(path, bytes.to_vec().into())])
 }
 
 /// Refuses an output path that exists and is not a regular file (a directory, device or
@@ -30,7 +76,7 @@ pub fn check_replaceable(path: &Path) -> Result<()> {
 /// target first; only when all are written are they moved into place, each old file kept
 /// aside until every move has worked, so a failure at any point leaves the targets as they
 /// were and nothing else behind.
-pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
+pub fn write_files(files: &[(&Path, FileData)]) -> Result<()> {
     let _writing = WRITING.lock().unwrap_or_else(|p| p.into_inner());
     let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
     let backups: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
@@ -41,10 +87,11 @@ pub fn write_files(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     for (path, _) in files {
         check_replaceable(path)?;
     }
-    for ((path, bytes), tmp) in files.iter().zip(&temps) {
-        let written = std::fs::File::create(tmp).and_then(|mut f| {
-            f.write_all(bytes)?;
-            f.sync_all()
+    for ((path, data), tmp) in files.iter().zip(&temps) {
+        let written = std::fs::File::create(tmp).and_then(|f| {
+            let mut out = std::io::BufWriter::new(f);
+            data.write_to(&mut out)?;
+            out.into_inner().map_err(|e| e.into_error())?.sync_all()
         });
         if let Err(e) = written {
             cleanup();
@@ -143,8 +190,7 @@ fn temp_path(path: &Path) -> PathBuf {
 /// Encodes an RGBA image as PNG; `path` only names the target in errors.
 pub fn encode_png(path: &Path, img: &RgbaImage) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .map_err(|e| Error::input(path, format!("PNG encoding failed: {e}")))?;
+    write_png(&mut bytes, img).map_err(|e| Error::input(path, format!("PNG encoding failed: {e}")))?;
     Ok(bytes)
 }
 
@@ -232,7 +278,8 @@ mod tests {
         // made to fail by a target name the file system refuses (too long), after the
         // temporary files (short names) were written.
         let second = dir.path().join(format!("{}.png", "b".repeat(300)));
-        let err = write_files(&[(&first, b"new".to_vec()), (&second, b"new".to_vec())]).unwrap_err();
+        let err =
+            write_files(&[(&first, b"new".to_vec().into()), (&second, b"new".to_vec().into())]).unwrap_err();
         assert!(err.to_string().contains("bbb.png"), "{err}");
         assert_eq!(std::fs::read(&first).unwrap(), b"old", "the first output was put back");
         let names: Vec<String> = std::fs::read_dir(dir.path())
@@ -243,7 +290,7 @@ mod tests {
         assert_eq!(names, ["a.png"], "nothing else is left");
         // And when every move works, the new files are in place.
         let third = dir.path().join("c.png");
-        write_files(&[(&first, b"new".to_vec()), (&third, b"3".to_vec())]).unwrap();
+        write_files(&[(&first, b"new".to_vec().into()), (&third, b"3".to_vec().into())]).unwrap();
         assert_eq!(
             (std::fs::read(&first).unwrap(), std::fs::read(&third).unwrap()),
             (b"new".to_vec(), b"3".to_vec())

@@ -95,7 +95,7 @@ fn stroked_pixels_lie_on_true_edges() {
     for e in engines() {
         let (gb, cam) = cube_view(e, 256);
         let found = lines::extract(&gb, &LineParams::default());
-        let img = stroke::draw_over(&image::RgbaImage::new(256, 256), &found, &LineStyle::default());
+        let img = drawn(image::RgbaImage::new(256, 256), &found, &LineStyle::default());
         let edges = visible_edges(&cam);
         let (mut near, mut total) = (0, 0);
         for (x, y, p) in img.enumerate_pixels() {
@@ -131,7 +131,7 @@ fn svg_parses_and_rasterizes_like_the_strokes() {
         assert_eq!(doc.matches('Z').count(), found.iter().filter(|l| l.closed).count());
         let mut pixmap = resvg::tiny_skia::Pixmap::new(128, 128).unwrap();
         resvg::render(&tree, resvg::tiny_skia::Transform::identity(), &mut pixmap.as_mut());
-        let ours = stroke::draw_over(&image::RgbaImage::new(128, 128), &found, &style);
+        let ours = drawn(image::RgbaImage::new(128, 128), &found, &style);
         let differ = pixmap
             .data()
             .chunks_exact(4)
@@ -189,8 +189,7 @@ fn taper_thins_far_lines_and_keeps_near_ones() {
         let tapered = LineStyle { taper: 0.8, ..style };
         let ink = |img: &image::RgbaImage| img.pixels().map(|p| p.0[3] as u32).sum::<u32>();
         let canvas = image::RgbaImage::new(256, 256);
-        let (full, thin) =
-            (stroke::draw_over(&canvas, &found, &style), stroke::draw_over(&canvas, &found, &tapered));
+        let (full, thin) = (drawn(canvas.clone(), &found, &style), drawn(canvas.clone(), &found, &tapered));
         assert!(ink(&thin) < ink(&full) * 9 / 10, "{}: taper removed too little ink", name(e));
         // The cube's nearest corner keeps (nearly) its full width.
         let c = cam.project(Vec3::splat(0.5));
@@ -213,4 +212,14 @@ fn taper_thins_far_lines_and_keeps_near_ones() {
             resvg::usvg::Tree::from_str(&svg, &Default::default()).is_ok() && svg.contains("stroke-width=\"")
         );
     }
+}
+
+/// `lines` stroked over `canvas`.
+fn drawn(
+    mut canvas: image::RgbaImage,
+    lines: &[lightwarp::lines::Polyline],
+    style: &LineStyle,
+) -> image::RgbaImage {
+    stroke::draw_over(&mut canvas, lines, style);
+    canvas
 }

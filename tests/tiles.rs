@@ -125,6 +125,53 @@ fn a_normal_image_in_tiles_is_the_image_in_one_piece() {
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
 #[test]
+fn a_normal_images_albedo_and_depth_in_tiles_are_the_image_in_one_piece() {
+    // The DirectX webp with a colour gradient for albedo and a depth image whose raised
+    // disc makes silhouettes inside the mask: both companions go through each tile's
+    // window of the G-buffer, at supersample 1 and 2.
+    let dir = tempfile::tempdir().unwrap();
+    let (albedo, depth) = (dir.path().join("albedo.png"), dir.path().join("depth.exr"));
+    image::RgbImage::from_fn(512, 512, |x, y| image::Rgb([(x / 2) as u8, (y / 2) as u8, 160]))
+        .save(&albedo)
+        .unwrap();
+    let disc = |x: u32, y: u32| (x as f32 - 300.0).hypot(y as f32 - 220.0) < 120.0;
+    image::Rgb32FImage::from_fn(512, 512, |x, y| {
+        image::Rgb([if disc(x, y) { 1.0 } else { 1.4 } + x as f32 * 1e-4; 3])
+    })
+    .save(&depth)
+    .unwrap();
+    let normals = common::data("normalmaps/tile_0000.webp");
+    let with = |albedo: Option<&std::path::Path>, depth: Option<&std::path::Path>| Input::NormalImage {
+        normals: normals.clone(),
+        mask: None,
+        albedo: albedo.map(Into::into),
+        depth: depth.map(Into::into),
+    };
+    let input = with(Some(&albedo), Some(&depth));
+    for supersample in [1, 2] {
+        let mut s = preset("glossy", Verb::Render);
+        s.image.supersample = supersample;
+        s.lines.enabled = lightwarp::lines::LineKinds::OUTLINE;
+        for e in common::engines() {
+            let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &input, 100);
+            assert!(
+                whole == tiled,
+                "{} at supersample {supersample}: the tiled image differs",
+                common::name(e)
+            );
+            // The companions are used: without them the picture and its lines differ.
+            let [plain, _] = whole_and_tiled(e, Verb::Render, &s, &with(None, None), 100);
+            assert!(
+                plain.0 != whole.0 && plain.1 != whole.1,
+                "{}: albedo and depth made no difference",
+                common::name(e)
+            );
+        }
+    }
+}
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
 fn a_spheres_outline_cut_by_four_tiles_is_one_closed_path_of_two_pi_r() {
     let sphere = procedural::uv_sphere(Vec3::ZERO, 0.8, 200, 400);
     let input = Input::MeshData(std::sync::Arc::new(sphere));
@@ -157,16 +204,22 @@ fn a_spheres_outline_cut_by_four_tiles_is_one_closed_path_of_two_pi_r() {
 fn a_halo_shorter_than_the_diffusion_is_within_one_level_exact_or_in_a_pyramid() {
     // At scale 0.03 a 200-pixel-tall frame (supersampled twice) runs 288 iterations, and the
     // halo stops at 7 standard deviations (84 pixels): the kernel beyond weighs 2e-11. The
-    // pyramid (the default beyond 64 steps) runs 72 steps on 2x2 cells, and its windows
-    // start on even pixels of the frame.
-    for mode in [DiffusionMode::Exact, DiffusionMode::Auto] {
+    // pyramid (the default beyond 64 steps) runs 71 steps on 2x2 cells, its halo stops at 5
+    // of their standard deviations, and its windows start on even pixels of the frame; at
+    // scale 0.06 it runs 4x4 cells, on windows that start on multiples of 4.
+    let cases = [
+        (DiffusionMode::Exact, 0.03, None),
+        (DiffusionMode::Auto, 0.03, Some(1)),
+        (DiffusionMode::Auto, 0.06, Some(2)),
+    ];
+    for (mode, scale, levels) in cases {
         let mut s = preset("glossy", Verb::Render);
-        s.analysis.scale = 0.03;
+        s.analysis.scale = scale;
         s.analysis.diffusion = mode;
         s.lines.enabled = lightwarp::lines::LineKinds::NONE;
         let view = s.view(&Input::BuiltIn, None, None).unwrap();
         assert!(view.analysis.reach(400) < view.analysis.iterations_for(400), "the halo is truncated");
-        assert_eq!(view.analysis.pyramid_for(400).is_some(), mode == DiffusionMode::Auto);
+        assert_eq!(view.analysis.pyramid_for(400).map(|p| p.levels), levels);
         for e in common::engines() {
             let [whole, tiled] = whole_and_tiled(e, Verb::Render, &s, &Input::BuiltIn, 128);
             let most = whole
@@ -176,7 +229,7 @@ fn a_halo_shorter_than_the_diffusion_is_within_one_level_exact_or_in_a_pyramid()
                 .map(|(a, b)| (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap())
                 .max()
                 .unwrap();
-            assert!(most <= 1, "{} {mode:?}: tiles differ by {most} levels", common::name(e));
+            assert!(most <= 1, "{} {mode:?} at {scale}: tiles differ by {most} levels", common::name(e));
         }
     }
 }

@@ -151,11 +151,13 @@ impl Pyramid {
         1 << self.levels
     }
 
-    /// How far (pixels) a value reaches back into g0: the coarse steps (truncated at
-    /// 7 standard deviations, as [`AnalysisParams::reach`] explains), and at every level its
-    /// smoothing, its interpolation's neighbour cell and the restriction's own cell.
+    /// How far (pixels) a value reaches back into g0: the coarse steps, truncated at
+    /// 5 of their standard deviations (beyond, the kernel holds 6·10⁻⁷ of its weight: a
+    /// tile's window then moves g by under 10⁻⁴, far below one level of any picture; the
+    /// exact steps keep 7, [`AnalysisParams::reach`]), and at every level its smoothing, its
+    /// interpolation's neighbour cell and the coarsening's own cell.
     pub fn reach(&self) -> u32 {
-        let coarse = (7.0 * (self.coarse_steps as f32 / 2.0).sqrt()).ceil() as u32;
+        let coarse = (5.0 * (self.coarse_steps as f32 / 2.0).sqrt()).ceil() as u32;
         self.cell() * (coarse.min(self.coarse_steps) + SMOOTH_STEPS + 3)
     }
 }

@@ -95,23 +95,69 @@ pub fn path_of(points: &[glam::Vec2], closed: bool) -> Option<tiny_skia::Path> {
     pb.finish()
 }
 
-/// `draw` on a tiny-skia pixmap holding `img` (straight-alpha sRGB; tiny-skia works
-/// premultiplied), and the result.
-pub fn on_pixmap(img: &RgbaImage, draw: impl FnOnce(&mut Pixmap)) -> RgbaImage {
+/// Rows of a picture that one pixmap holds while strokes are drawn onto it: a picture
+/// taller than this is composed band by band, in place, so no second copy of it is made
+/// (a 16384² picture is 1 GiB; its bands are 128 MiB). Pictures up to this height are one
+/// band. A stroke that leaves a band is clipped by tiny-skia, whose clipped edges may
+/// cover one anti-aliasing subsample more or less along their length (ARCHITECTURE.md).
+pub const BAND_ROWS: u32 = 2048;
+
+/// Rows drawn above and below a band and thrown away, so the strokes' round caps and
+/// joins that reach into a band from beyond its rows are drawn whole.
+const BAND_MARGIN: u32 = 32;
+
+/// Where a band's pixmap lies in the picture: strokes are drawn with `transform`, and those
+/// outside rows `top..bottom` can be skipped.
+#[derive(Clone, Copy, Debug)]
+pub struct Band {
+    /// Picture coordinates to the pixmap's.
+    pub transform: Transform,
+    /// The first picture row the pixmap holds.
+    pub top: f32,
+    /// The row after its last.
+    pub bottom: f32,
+}
+
+impl Band {
+    /// Whether a stroke through `points`, `width` wide, may touch the band.
+    pub fn touches(&self, points: &[glam::Vec2], width: f32) -> bool {
+        let pad = 0.5 * width + 2.0;
+        let (lo, hi) =
+            points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+        hi + pad >= self.top && lo - pad <= self.bottom
+    }
+}
+
+/// Draws on `img` in place with tiny-skia (which works premultiplied; `img` is
+/// straight-alpha sRGB), [`BAND_ROWS`] rows at a time: `draw` gets each band's pixmap.
+pub fn compose(img: &mut RgbaImage, draw: impl Fn(&mut Pixmap, Band)) {
     let (w, h) = img.dimensions();
-    let Some(mut pixmap) = Pixmap::new(w, h) else { return img.clone() };
-    for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(img.pixels()) {
-        let a = src.0[3] as u32;
-        dst.copy_from_slice(&[premul(src.0[0], a), premul(src.0[1], a), premul(src.0[2], a), a as u8]);
+    for y0 in (0..h).step_by(BAND_ROWS as usize) {
+        let y1 = (y0 + BAND_ROWS).min(h);
+        let (p0, p1) = (y0.saturating_sub(BAND_MARGIN), (y1 + BAND_MARGIN).min(h));
+        let Some(mut pixmap) = Pixmap::new(w, p1 - p0) else { return };
+        let row_bytes = 4 * w as usize;
+        let rows = &img.as_raw()[p0 as usize * row_bytes..p1 as usize * row_bytes];
+        for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(rows.chunks_exact(4)) {
+            let a = src[3] as u32;
+            dst.copy_from_slice(&[premul(src[0], a), premul(src[1], a), premul(src[2], a), a as u8]);
+        }
+        draw(
+            &mut pixmap,
+            Band {
+                transform: Transform::from_translate(0.0, -(p0 as f32)),
+                top: p0 as f32,
+                bottom: p1 as f32,
+            },
+        );
+        let kept = &pixmap.data()[(y0 - p0) as usize * row_bytes..(y1 - p0) as usize * row_bytes];
+        let out = &mut img.as_mut()[y0 as usize * row_bytes..y1 as usize * row_bytes];
+        for (dst, src) in out.chunks_exact_mut(4).zip(kept.chunks_exact(4)) {
+            let a = src[3] as u32;
+            let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
+            dst.copy_from_slice(&[un(src[0]), un(src[1]), un(src[2]), src[3]]);
+        }
     }
-    draw(&mut pixmap);
-    let mut out = RgbaImage::new(w, h);
-    for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
-        let a = src[3] as u32;
-        let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
-        dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
-    }
-    out
 }
 
 /// A round-capped, round-joined stroke of `width`.
@@ -119,13 +165,13 @@ pub fn round_stroke(width: f32) -> Stroke {
     Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Default::default() }
 }
 
-/// Draws `lines` over `img` (straight-alpha sRGB) and returns the result.
-pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> RgbaImage {
+/// Draws `lines` over `img` (straight-alpha sRGB), in place.
+pub fn draw_over(img: &mut RgbaImage, lines: &[Polyline], style: &LineStyle) {
     let mut paint = Paint { anti_alias: true, ..Default::default() };
     let [r, g, b] = style.color;
     paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
     let widths = segment_widths(lines, style);
-    on_pixmap(img, |pixmap| {
+    compose(img, |pixmap, band| {
         for (k, line) in lines.iter().enumerate() {
             match &widths {
                 // Tapered: every segment on its own; round caps hide the joins.
@@ -133,15 +179,15 @@ pub fn draw_over(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> Rgba
                     let n = line.points.len();
                     for (i, w) in widths[k].iter().enumerate() {
                         let seg = [line.points[i], line.points[(i + 1) % n]];
-                        if let Some(p) = path_of(&seg, false) {
-                            pixmap.stroke_path(&p, &paint, &round_stroke(*w), Transform::identity(), None);
+                        if let Some(p) = path_of(&seg, false).filter(|_| band.touches(&seg, *w)) {
+                            pixmap.stroke_path(&p, &paint, &round_stroke(*w), band.transform, None);
                         }
                     }
                 }
                 None => {
-                    if let Some(p) = path(line) {
-                        let stroke = round_stroke(style.width_of(line.kind));
-                        pixmap.stroke_path(&p, &paint, &stroke, Transform::identity(), None);
+                    let width = style.width_of(line.kind);
+                    if let Some(p) = path(line).filter(|_| band.touches(&line.points, width)) {
+                        pixmap.stroke_path(&p, &paint, &round_stroke(width), band.transform, None);
                     }
                 }
             }
@@ -162,4 +208,104 @@ pub fn scaled(lines: Vec<Polyline>, s: f32) -> Vec<Polyline> {
             l
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    /// `lines` stroked on one pixmap holding the whole picture.
+    fn in_one_piece(img: &RgbaImage, lines: &[Polyline], style: &LineStyle) -> RgbaImage {
+        let (w, h) = img.dimensions();
+        let mut pixmap = Pixmap::new(w, h).unwrap();
+        for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(img.pixels()) {
+            let a = src.0[3] as u32;
+            dst.copy_from_slice(&[premul(src.0[0], a), premul(src.0[1], a), premul(src.0[2], a), a as u8]);
+        }
+        let mut paint = Paint { anti_alias: true, ..Default::default() };
+        paint.set_color_rgba8(
+            style.color[0],
+            style.color[1],
+            style.color[2],
+            (style.opacity * 255.0).round() as u8,
+        );
+        for line in lines {
+            let stroke = round_stroke(style.width_of(line.kind));
+            pixmap.stroke_path(&path(line).unwrap(), &paint, &stroke, Transform::identity(), None);
+        }
+        let mut out = img.clone();
+        for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
+            let a = src[3] as u32;
+            let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
+            dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
+        }
+        out
+    }
+
+    #[test]
+    fn a_tall_picture_composed_in_bands_draws_the_strokes_of_the_picture_in_one_piece() {
+        // A spiral and slanted lines crossing both band seams, over a half-transparent
+        // gradient (alpha makes the premultiplied round trip show). tiny-skia clips the
+        // strokes that leave a band, which may move a clipped edge's coverage by one
+        // anti-aliasing subsample (1/16, 16 levels of alpha) along its length.
+        let (w, h) = (300, 2 * BAND_ROWS + 300);
+        let img = RgbaImage::from_fn(w, h, |x, y| {
+            image::Rgba([(x % 256) as u8, (y % 256) as u8, 90, (y % 200 + 40) as u8])
+        });
+        let mid = BAND_ROWS as f32;
+        let spiral: Vec<Vec2> = (0..400)
+            .map(|i| i as f32 * 0.05)
+            .map(|t| Vec2::new(150.0 + 8.0 * t * t.cos(), mid + 60.0 * t * t.sin()))
+            .collect();
+        let line = |points: Vec<Vec2>, closed| Polyline {
+            depth: vec![1.0; points.len()],
+            points,
+            closed,
+            kind: LineKind::Silhouette,
+        };
+        let lines = vec![
+            line(spiral, false),
+            line(
+                vec![
+                    Vec2::new(10.3, mid - 120.7),
+                    Vec2::new(290.1, mid + 130.2),
+                    Vec2::new(40.5, 2.0 * mid + 90.9),
+                ],
+                false,
+            ),
+            line(
+                vec![Vec2::new(50.0, mid - 4.0), Vec2::new(250.0, mid + 3.5), Vec2::new(150.0, mid + 6.25)],
+                true,
+            ),
+        ];
+        let style = LineStyle { width: 3.5, ..Default::default() };
+        let mut banded = img.clone();
+        draw_over(&mut banded, &lines, &style);
+        let whole = in_one_piece(&img, &lines, &style);
+        let alpha = |p: &image::Rgba<u8>| p.0[3] as i64;
+        let most =
+            banded.pixels().zip(whole.pixels()).map(|(a, b)| (alpha(a) - alpha(b)).abs()).max().unwrap();
+        let differ = banded.pixels().zip(whole.pixels()).filter(|(a, b)| a != b).count();
+        let inked = whole.pixels().zip(img.pixels()).filter(|(a, b)| a != b).count();
+        let ink = |p: &RgbaImage| {
+            p.pixels().zip(img.pixels()).map(|(a, b)| (alpha(a) - alpha(b)).abs()).sum::<i64>()
+        };
+        let (ours, theirs) = (ink(&banded), ink(&whole));
+        assert!(inked > 2000, "the lines were drawn ({inked} pixels)");
+        assert!(most <= 17, "coverage differs by {most} levels of alpha");
+        assert!(differ * 50 < inked, "{differ} of {inked} stroked pixels differ");
+        assert!((ours - theirs).abs() * 1000 < theirs, "ink {ours} against {theirs}");
+    }
+
+    #[test]
+    fn a_picture_of_one_band_is_drawn_as_before() {
+        let img = RgbaImage::from_fn(200, 150, |x, y| image::Rgba([x as u8, y as u8, 90, (y + 40) as u8]));
+        let points = vec![Vec2::new(10.3, 140.7), Vec2::new(190.1, 20.2), Vec2::new(40.5, 80.9)];
+        let lines = [Polyline { depth: vec![1.0; 3], points, closed: true, kind: LineKind::Crease }];
+        let style = LineStyle::default();
+        let mut banded = img.clone();
+        draw_over(&mut banded, &lines, &style);
+        assert_eq!(banded, in_one_piece(&img, &lines, &style));
+    }
 }

@@ -6,6 +6,7 @@ mod tiled;
 use crate::analysis::{cpu, AnalysisParams, Descriptor, FrameWindow, GpuDescriptor};
 use crate::engine::{Engine, PreparedEnv, PreparedMesh};
 use crate::error::{Error, Result};
+use crate::export::FileData;
 use crate::gbuffer::GpuGBuffer;
 use crate::gpu::readback;
 use crate::lines::stitch::Stitch;
@@ -495,12 +496,11 @@ impl ViewSpec {
     }
 
     /// Strokes the lines over `picture` when asked to.
-    fn overlay(&self, picture: RgbaImage, lines: &[Polyline]) -> RgbaImage {
+    fn overlay(&self, mut picture: RgbaImage, lines: &[Polyline]) -> RgbaImage {
         if self.lines.draw {
-            stroke::draw_over(&picture, lines, &self.lines.style)
-        } else {
-            picture
+            stroke::draw_over(&mut picture, lines, &self.lines.style);
         }
+        picture
     }
 
     /// The files a picture makes: `output` as PNG (lines stroked in when asked), or as SVG
@@ -511,16 +511,16 @@ impl ViewSpec {
         picture: RgbaImage,
         lines: &[Polyline],
         decor: &Decor,
-    ) -> Result<Vec<(&'a Path, Vec<u8>)>> {
+    ) -> Result<Vec<(&'a Path, FileData)>> {
         let (w, h) = picture.dimensions();
         let mut files = Vec::new();
         if extension(output) == "svg" {
-            files.push((output, self.svg(Some(&picture), lines, decor, (w, h))?.into_bytes()));
+            files.push((output, self.svg(Some(&picture), lines, decor, (w, h))?.into_bytes().into()));
         } else {
-            files.push((output, export::encode_png(output, &self.composed(picture, lines, decor))?));
+            files.push((output, FileData::Png(self.composed(picture, lines, decor))));
         }
         if let Some(path) = &self.lines.svg {
-            files.push((path.as_path(), self.svg(None, lines, decor, (w, h))?.into_bytes()));
+            files.push((path.as_path(), self.svg(None, lines, decor, (w, h))?.into_bytes().into()));
         }
         Ok(files)
     }
@@ -817,7 +817,7 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option
     let frame = curvature_frame(engine, job, extras)?;
     let mut files = v.picture_files(output, frame.picture, &frame.lines, &frame.decor)?;
     if let (Some(raw), Some((gb, desc))) = (raw, &frame.descriptor) {
-        files.push((raw, export::encode_raw(raw, gb, desc)?));
+        files.push((raw, export::encode_raw(raw, gb, desc)?.into()));
     }
     export::write_files(&files)
 }
@@ -1159,9 +1159,9 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
                 .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
                 .collect();
             channels.extend(frame.occlusion.take().map(|ao| ("ao", ao)));
-            vec![(output, export::encode_exr(output, w, h, channels)?)]
+            vec![(output, export::encode_exr(output, w, h, channels)?.into())]
         }
-        _ if job.compare => vec![(output, export::encode_png(output, &frame.finished(v))?)],
+        _ if job.compare => vec![(output, FileData::Png(frame.finished(v)))],
         // The picture moves on (at print sizes it is gigabytes).
         _ => v.picture_files(output, std::mem::take(&mut frame.picture), &frame.lines, &frame.decor)?,
     };
@@ -1191,7 +1191,7 @@ pub fn quantize_file(engine: &Engine, input: &Path, output: &Path, q: &QuantizeP
     let img = crate::picture::read(input, "picture")?.to_rgba8();
     engine.check_size(img.width(), img.height())?;
     let out = quantize_image(engine, &img, q, AnalysisDevice::Auto)?;
-    export::write_files(&[(output, export::encode_png(output, &out)?)])
+    export::write_files(&[(output, export::FileData::Png(out))])
 }
 
 /// Lines only, in memory: the polylines and their strokes on the background.
@@ -1221,8 +1221,8 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
             timings.time("lines", || v.stitched_lines(stitch))
         }
     };
-    let canvas = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
-    let picture = timings.time("lines", || stroke::draw_over(&canvas, &lines, &v.lines.style));
+    let mut picture = RgbaImage::from_pixel(w, h, image::Rgba(v.background.rgba()));
+    timings.time("lines", || stroke::draw_over(&mut picture, &lines, &v.lines.style));
     let mut frame = Frame::new(crate::Verb::Lines, picture, lines);
     frame.timings = timings;
     Ok(frame)
@@ -1235,9 +1235,9 @@ pub fn lines_only(engine: &Engine, v: &ViewSpec, output: &Path) -> Result<()> {
     v.check_params(engine)?;
     let frame = lines_frame(engine, v)?;
     let files = if extension(output) == "svg" {
-        vec![(output, frame.svg(v)?.into_bytes())]
+        vec![(output, frame.svg(v)?.into_bytes().into())]
     } else {
-        vec![(output, export::encode_png(output, &frame.picture)?)]
+        vec![(output, FileData::Png(frame.picture))]
     };
     export::write_files(&files)
 }

@@ -382,21 +382,15 @@ impl<'a> Tracer<'a> {
     }
 }
 
-/// Strokes `strokes` in black over `img`.
-pub fn paint(img: &image::RgbaImage, strokes: &[HatchStroke]) -> image::RgbaImage {
-    use crate::lines::stroke::{on_pixmap, path_of, round_stroke};
+/// Strokes `strokes` in black over `img`, in place.
+pub fn paint(img: &mut image::RgbaImage, strokes: &[HatchStroke]) {
+    use crate::lines::stroke::{compose, path_of, round_stroke};
     let mut paint = tiny_skia::Paint { anti_alias: true, ..Default::default() };
     paint.set_color_rgba8(0, 0, 0, 255);
-    on_pixmap(img, |pixmap| {
+    compose(img, |pixmap, band| {
         for s in strokes {
-            if let Some(p) = path_of(&s.points, false) {
-                pixmap.stroke_path(
-                    &p,
-                    &paint,
-                    &round_stroke(s.width),
-                    tiny_skia::Transform::identity(),
-                    None,
-                );
+            if let Some(p) = path_of(&s.points, false).filter(|_| band.touches(&s.points, s.width)) {
+                pixmap.stroke_path(&p, &paint, &round_stroke(s.width), band.transform, None);
             }
         }
     })

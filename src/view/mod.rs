@@ -28,12 +28,11 @@ pub struct Decor {
 
 impl Decor {
     /// The picture with the hatching stroked in.
-    pub fn under(&self, img: RgbaImage) -> RgbaImage {
-        if self.hatching.is_empty() {
-            img
-        } else {
-            hatch::paint(&img, &self.hatching)
+    pub fn under(&self, mut img: RgbaImage) -> RgbaImage {
+        if !self.hatching.is_empty() {
+            hatch::paint(&mut img, &self.hatching);
         }
+        img
     }
 
     /// The picture with the legend painted on.

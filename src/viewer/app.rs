@@ -485,7 +485,7 @@ impl Running {
         if bgra {
             picture.pixels_mut().for_each(|p| p.0.swap(0, 2));
         }
-        crate::export::write_files(&[(path, crate::export::encode_png(path, &picture)?)])
+        crate::export::write_files(&[(path, crate::export::FileData::Png(picture))])
     }
 
     /// Loads a dropped file: a mesh, a normal image or an environment.

@@ -172,7 +172,7 @@ impl Controls {
             .ok_or_else(|| Error::Invalid("no HOME for user presets".into()))?;
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let path = dir.join(format!("{name}.toml"));
-        crate::export::write_files(&[(&path, self.as_preset(name).to_toml().into_bytes())])?;
+        crate::export::write_files(&[(&path, self.as_preset(name).to_toml().into_bytes().into())])?;
         Ok(path)
     }
 
