@@ -11,12 +11,45 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// What a file holds before it is written.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub enum FileData {
     /// Bytes made in memory.
     Bytes(Vec<u8>),
     /// A picture, encoded as PNG into the file as it is written.
     Png(RgbaImage),
+    /// Already written beside the target (a print-size raw EXR, band by band), moved into
+    /// place with the others.
+    Written(TempFile),
+}
+
+/// A file written beside its target ahead of [`write_files`], removed unless it is moved
+/// into place.
+#[derive(Debug)]
+pub struct TempFile(PathBuf);
+
+impl TempFile {
+    /// Writes a temporary file beside `target` through `write`; on failure nothing is left.
+    pub fn write(
+        target: &Path,
+        write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
+    ) -> Result<TempFile> {
+        check_replaceable(target)?;
+        let temp = TempFile(temp_path(target));
+        PENDING.lock().unwrap_or_else(|p| p.into_inner()).push(temp.0.clone());
+        let cannot = |e: std::io::Error| Error::input(target, format!("cannot be written there ({e})"));
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&temp.0).map_err(cannot)?);
+        write(&mut out)?;
+        out.into_inner().map_err(|e| cannot(e.into_error()))?.sync_all().map_err(cannot)?;
+        Ok(temp)
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        // Gone already once moved into place.
+        let _ = std::fs::remove_file(&self.0);
+        PENDING.lock().unwrap_or_else(|p| p.into_inner()).retain(|p| p != &self.0);
+    }
 }
 
 impl From<Vec<u8>> for FileData {
@@ -34,6 +67,7 @@ impl FileData {
                 png::EncodingError::IoError(e) => e,
                 other => std::io::Error::other(format!("PNG encoding failed: {other}")),
             }),
+            FileData::Written(_) => Ok(()),
         }
     }
 }
@@ -78,7 +112,13 @@ pub fn check_replaceable(path: &Path) -> Result<()> {
 /// were and nothing else behind.
 pub fn write_files(files: &[(&Path, FileData)]) -> Result<()> {
     let _writing = WRITING.lock().unwrap_or_else(|p| p.into_inner());
-    let temps: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
+    let temps: Vec<PathBuf> = files
+        .iter()
+        .map(|(p, data)| match data {
+            FileData::Written(t) => t.0.clone(),
+            _ => temp_path(p),
+        })
+        .collect();
     let backups: Vec<PathBuf> = files.iter().map(|(p, _)| temp_path(p)).collect();
     let _pending = Pending::register(&temps);
     let cleanup = || temps.iter().for_each(|t| drop(std::fs::remove_file(t)));
@@ -87,7 +127,9 @@ pub fn write_files(files: &[(&Path, FileData)]) -> Result<()> {
     for (path, _) in files {
         check_replaceable(path)?;
     }
-    for ((path, data), tmp) in files.iter().zip(&temps) {
+    for ((path, data), tmp) in
+        files.iter().zip(&temps).filter(|((_, d), _)| !matches!(d, FileData::Written(_)))
+    {
         let written = std::fs::File::create(tmp).and_then(|f| {
             let mut out = std::io::BufWriter::new(f);
             data.write_to(&mut out)?;
@@ -237,31 +279,100 @@ pub fn encode_exr(path: &Path, width: u32, height: u32, channels: Vec<(&str, Vec
     Ok(bytes.into_inner())
 }
 
-/// The raw descriptor as EXR: depth, nx, ny, nz (view space, y up), coverage, ws, wc, ku,
-/// kv, H (per image height, concave positive), and ux, uy: the direction of ku in image
-/// axes, x right and y *down* like the rows of the picture.
+/// The raw EXR's channels, in the order [`raw_channels`] gives them: depth, nx, ny, nz
+/// (view space, y up), coverage, ws, wc, ku, kv (per image height, concave positive), ux,
+/// uy (the direction of ku in image axes, x right and y *down* like the picture's rows), H.
+pub const RAW_CHANNELS: [&str; 12] =
+    ["depth", "nx", "ny", "nz", "coverage", "ws", "wc", "ku", "kv", "ux", "uy", "H"];
+
+/// The raw descriptor as EXR (the channels of [`RAW_CHANNELS`]).
 pub fn encode_raw(path: &Path, gb: &GBuffer, desc: &Descriptor) -> Result<Vec<u8>> {
     encode_exr(path, gb.width, gb.height, raw_channels(gb, desc))
 }
 
-/// The raw EXR's channels by name (see [`encode_raw`]), rows downwards, one value a pixel.
+/// The raw EXR's channels by name ([`RAW_CHANNELS`]), rows downwards, one value a pixel.
 pub fn raw_channels(gb: &GBuffer, desc: &Descriptor) -> Vec<(&'static str, Vec<f32>)> {
     let n = gb.texels.len();
     let col = |f: &dyn Fn(usize) -> f32| (0..n).map(f).collect::<Vec<f32>>();
-    vec![
-        ("depth", col(&|i| gb.texels[i][3])),
-        ("nx", col(&|i| gb.texels[i][0])),
-        ("ny", col(&|i| gb.texels[i][1])),
-        ("nz", col(&|i| gb.texels[i][2])),
-        ("coverage", col(&|i| gb.covered(i) as u8 as f32)),
-        ("ws", col(&|i| desc.ws(i))),
-        ("wc", col(&|i| desc.wc(i))),
-        ("ku", col(&|i| desc.ku(i))),
-        ("kv", col(&|i| desc.kv(i))),
-        ("ux", col(&|i| desc.u(i).x)),
-        ("uy", col(&|i| -desc.u(i).y)),
-        ("H", col(&|i| desc.mean(i))),
-    ]
+    let values = [
+        col(&|i| gb.texels[i][3]),
+        col(&|i| gb.texels[i][0]),
+        col(&|i| gb.texels[i][1]),
+        col(&|i| gb.texels[i][2]),
+        col(&|i| gb.covered(i) as u8 as f32),
+        col(&|i| desc.ws(i)),
+        col(&|i| desc.wc(i)),
+        col(&|i| desc.ku(i)),
+        col(&|i| desc.kv(i)),
+        col(&|i| desc.u(i).x),
+        col(&|i| -desc.u(i).y),
+        col(&|i| desc.mean(i)),
+    ];
+    RAW_CHANNELS.into_iter().zip(values).collect()
+}
+
+/// Writes a float32 scanline EXR of `size` with the channels `names` to `out`, in
+/// ZIP-compressed blocks of 16 rows, increasing y, taking its rows from `next`: each call
+/// gives the next rows of every channel (in the order of `names`, a whole number of rows
+/// each), so only a band of rows is ever held. `path` names the file in errors.
+pub fn write_exr_bands(
+    out: &mut (impl Write + std::io::Seek),
+    path: &Path,
+    (w, h): (u32, u32),
+    names: &[&str],
+    mut next: impl FnMut() -> Result<Vec<Vec<f32>>>,
+) -> Result<()> {
+    use exr::block::{self, writer::ChunksWriter, UncompressedBlock};
+    use exr::meta::{attribute::ChannelDescription, header::Header, BlockDescription};
+    use exr::prelude::{Compression, LineOrder, SampleType};
+    // EXR lists channels by name.
+    let mut order: Vec<usize> = (0..names.len()).collect();
+    order.sort_by_key(|&i| names[i]);
+    let channels = order.iter().map(|&i| ChannelDescription::named(names[i], SampleType::F32)).collect();
+    let header = Header::new("lightwarp".into(), (w as usize, h as usize), channels).with_encoding(
+        Compression::ZIP16,
+        BlockDescription::ScanLines,
+        LineOrder::Increasing,
+    );
+    let (w, mut first) = (w as usize, 0usize);
+    let mut rows: Vec<Vec<f32>> = vec![Vec::new(); names.len()];
+    let mut failure = None;
+    let written = block::write(out, smallvec::smallvec![header], true, |meta, writer| {
+        for (index, at) in block::enumerate_ordered_header_block_indices(&meta.headers) {
+            let end = at.pixel_position.y() + at.pixel_size.height();
+            while first + rows[0].len() / w < end {
+                match next() {
+                    Ok(band) if band.len() == rows.len() && !band[0].is_empty() => {
+                        rows.iter_mut().zip(band).for_each(|(r, b)| r.extend(b));
+                    }
+                    Ok(_) => {
+                        failure =
+                            Some(Error::input(path, "the raw channels ended before the picture's last row"));
+                        return Err(exr::error::Error::Aborted);
+                    }
+                    Err(e) => {
+                        failure = Some(e);
+                        return Err(exr::error::Error::Aborted);
+                    }
+                }
+            }
+            let block = UncompressedBlock::from_lines(&meta.headers[0].channels, at, |line| {
+                let start = (line.location.position.y() - first) * w;
+                let values = &rows[order[line.location.channel]][start..start + w];
+                line.write_samples_from_slice(values).expect("a line holds the picture's width");
+            });
+            writer.write_chunk(index, block.compress_to_chunk(&meta.headers)?)?;
+            let done = (end - first) * w;
+            rows.iter_mut().for_each(|r| drop(r.drain(..done)));
+            first = end;
+        }
+        Ok(())
+    });
+    match (written, failure) {
+        (_, Some(e)) => Err(e),
+        (Err(e), None) => Err(Error::input(path, format!("EXR encoding failed: {e}"))),
+        (Ok(()), None) => Ok(()),
+    }
 }
 
 #[cfg(test)]

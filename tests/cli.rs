@@ -539,7 +539,7 @@ fn a_frame_over_the_memory_budget_is_tiled_or_refused_before_any_work() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(image::open(&png).unwrap().dimensions(), (1200, 1200));
     std::fs::remove_file(&png).unwrap();
-    // The raw channels stay whole until the EXR is written: refused before any work.
+    // The raw channels (168 MB whole) are written a row of tiles at a time: they fit too.
     let exr = dir.path().join("big.exr");
     let out = Command::new(env!("CARGO_BIN_EXE_lightwarp"))
         .args(["curvature", "-o", png.to_str().unwrap(), "--raw", exr.to_str().unwrap()])
@@ -547,9 +547,10 @@ fn a_frame_over_the_memory_budget_is_tiled_or_refused_before_any_work() {
         .env("LIGHTWARP_MEMORY_MIB", "100")
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(error_line(&out).contains("MiB for the raw channels"), "{}", error_line(&out));
-    assert!(!png.exists() && !exr.exists());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (channels, size) = read_exr(&exr);
+    assert_eq!((size, channels.len()), ((1200, 1200), 12));
+    std::fs::remove_file(&png).unwrap();
     // Not even the picture fits.
     let out = run("10");
     assert_eq!(out.status.code(), Some(2));

@@ -271,5 +271,29 @@ fn the_raw_channels_of_a_tiled_view_are_the_frames() {
             "{}: the descriptor",
             common::name(e)
         );
+        // The raw EXR, written a row of tiles at a time, holds those channels: the same
+        // file whole or in tiles.
+        let dir = tempfile::tempdir().unwrap();
+        let files = [None, Some(64)].map(|tile| {
+            let mut s = s.clone();
+            s.image.tile = tile;
+            let view = s.view(&input, None, None).unwrap();
+            let (png, raw) =
+                (dir.path().join(format!("{tile:?}.png")), dir.path().join(format!("{tile:?}.exr")));
+            pipeline::write(e, Verb::Curvature, &s, view, &png, Some(&raw)).unwrap();
+            std::fs::read(&raw).unwrap()
+        });
+        assert!(files[0] == files[1], "{}: the raw files differ", common::name(e));
+        let path = dir.path().join("None.exr");
+        let (channels, size) = common::read_exr(&path);
+        assert_eq!(size, (300, 200));
+        for (name, want) in lightwarp::export::raw_channels(gw, dw) {
+            assert!(channels[name] == want, "{}: channel {name} of the file", common::name(e));
+        }
+        assert!(std::fs::read_dir(dir.path()).unwrap().all(|f| !f
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains("tmp")));
     }
 }

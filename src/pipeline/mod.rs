@@ -760,7 +760,17 @@ pub fn write(
 pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> Result<Frame> {
     let v = &job.view.sized()?;
     v.check_params(engine)?;
-    let subject = v.prepare(engine, None)?;
+    curvature_of(engine, job, v, &v.prepare(engine, None)?, extras)
+}
+
+/// [`curvature_frame`] of the sized view `v` of `job` and its prepared `subject`.
+fn curvature_of(
+    engine: &Engine,
+    job: &CurvatureJob,
+    v: &ViewSpec,
+    subject: &Subject,
+    extras: Extras,
+) -> Result<Frame> {
     let k = v.supersample;
     let mut timings = Timings::default();
     let style = CurvatureStyle { background: v.background, ..job.style };
@@ -781,7 +791,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     };
     let mut picture = RgbaImage::new(v.size.0, v.size.1);
     let mut decor = Decor { hatching: vec![], legend: curvature::legend(&style, v.size) };
-    let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
+    let lines = v.each_tile(engine, subject, (&plan, extras), &mut timings, |tile, a, t| {
         let window = t.time("view", || {
             view::downsample(&curvature::render(&a.desc, &a.gb, &style, (k, (a.window.x, a.window.y))), k)
         });
@@ -801,7 +811,7 @@ pub fn curvature_frame(engine: &Engine, job: &CurvatureJob, extras: Extras) -> R
     let mut frame = Frame::new(crate::Verb::Curvature, picture, lines);
     frame.decor = decor;
     if extras.descriptor {
-        frame.descriptor = Some(v.output_descriptor(engine, &subject, &mut timings)?);
+        frame.descriptor = Some(v.output_descriptor(engine, subject, &mut timings)?);
     }
     frame.timings = timings;
     Ok(frame)
@@ -813,11 +823,14 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option
     let v = &job.view.sized()?;
     check_outputs(crate::Verb::Curvature, v, None, output, raw)?;
     v.check_params(engine)?;
-    let extras = Extras { lines: v.wants_lines(output), descriptor: raw.is_some(), ..Default::default() };
-    let frame = curvature_frame(engine, job, extras)?;
+    let extras = Extras { lines: v.wants_lines(output), ..Default::default() };
+    let subject = v.prepare(engine, None)?;
+    let frame = curvature_of(engine, job, v, &subject, extras)?;
     let mut files = v.picture_files(output, frame.picture, &frame.lines, &frame.decor)?;
-    if let (Some(raw), Some((gb, desc))) = (raw, &frame.descriptor) {
-        files.push((raw, export::encode_raw(raw, gb, desc)?.into()));
+    if let Some(raw) = raw {
+        // Band by band into a file of its own beside the target, then moved with the rest.
+        let written = v.write_raw(engine, &subject, raw, &mut Timings::default())?;
+        files.push((raw, FileData::Written(written)));
     }
     export::write_files(&files)
 }

@@ -5,11 +5,13 @@ use super::{Analysed, Extras, Subject, Timings, ViewSpec};
 use crate::analysis::Descriptor;
 use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
+use crate::export;
 use crate::lines::stitch::Stitch;
 use crate::lines::Polyline;
 use crate::tiles::{paste, Plan, Rect, Tile};
 use crate::GBuffer;
 use image::RgbaImage;
+use std::path::Path;
 
 /// Host bytes per output pixel of a tiled frame beside its tiles: the picture, and its PNG
 /// encoding at worst.
@@ -52,9 +54,11 @@ impl ViewSpec {
         // What rounding in `Plan::new` may add to the halos, on both sides.
         let align = self.analysis.alignment(h * scale);
         let margin = 2 * (halo + 2 * scale * align) + 2 * (output_halo + 2 * align) * scale;
-        // Tiles of TILE_MEMORY, or larger where the halo would take more than half of them.
-        let window =
-            engine.largest_window(TILE_MEMORY)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
+        // Tiles of TILE_MEMORY or of the picture's own size, whichever is more (the picture
+        // is held anyway, and a larger tile spends less on its halo), or larger where the
+        // halo would take more than half of them.
+        let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4);
+        let window = engine.largest_window(memory)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
         let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
         let plan = Plan::new(self.size, scale, side, output_halo, halo, align);
         let (ww, wh) = plan.largest_window();
@@ -126,25 +130,53 @@ impl ViewSpec {
         timings: &mut Timings,
     ) -> Result<(GBuffer, Descriptor)> {
         let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
-        let mut out = Assembled::new(self.size);
+        let mut out = Assembled::new(self.size, 0);
         self.each_tile(engine, subject, (&plan, Extras::default()), timings, |tile, a, _| {
             out.add(tile, a);
             Ok(())
         })?;
         Ok((out.gb, out.desc))
     }
+
+    /// Writes the raw channels ([`export::RAW_CHANNELS`]) of the view at the output size as
+    /// an EXR beside `raw`, a row of tiles at a time: only one band of the G-buffer and
+    /// descriptor is held, whatever the size.
+    pub(super) fn write_raw(
+        &self,
+        engine: &Engine,
+        subject: &Subject,
+        raw: &Path,
+        timings: &mut Timings,
+    ) -> Result<export::TempFile> {
+        let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
+        let part = self.part(subject, 1)?;
+        let mut rows = plan.tiles.chunk_by(|a, b| a.core.y == b.core.y);
+        export::TempFile::write(raw, |out| {
+            export::write_exr_bands(out, raw, self.size, &export::RAW_CHANNELS, || {
+                let Some(row) = rows.next() else { return Ok(vec![]) };
+                let mut band = Assembled::new((self.size.0, row[0].core.h), row[0].core.y);
+                for tile in row {
+                    band.add(tile, &self.analyse(engine, &part, tile.window, timings)?);
+                }
+                Ok(export::raw_channels(&band.gb, &band.desc).into_iter().map(|(_, v)| v).collect())
+            })
+        })
+    }
 }
 
-/// A G-buffer and descriptor at the output size, filled tile by tile.
+/// A G-buffer and descriptor at the output size (or a band of its rows from `top`), filled
+/// tile by tile.
 pub(super) struct Assembled {
     gb: GBuffer,
     desc: Descriptor,
+    top: u32,
 }
 
 impl Assembled {
-    pub(super) fn new((w, h): (u32, u32)) -> Assembled {
+    pub(super) fn new((w, h): (u32, u32), top: u32) -> Assembled {
         let n = (w * h) as usize;
         Assembled {
+            top,
             gb: GBuffer::new(w, h, (0.0, 0.0)),
             desc: Descriptor {
                 width: w,
@@ -160,12 +192,13 @@ impl Assembled {
     pub(super) fn add(&mut self, tile: &Tile, a: &Analysed) {
         let gb = a.gb.clone().in_model_units(&a.placement);
         let (win, core, w) = (&a.window, &tile.core, self.gb.width);
+        let at = Rect { y: core.y - self.top, ..*core };
         self.gb.footprint = gb.footprint;
-        paste(&mut self.gb.texels, w, core, &win.crop(&gb.texels, core));
-        paste(&mut self.gb.albedo, w, core, &win.crop(&gb.albedo, core));
-        paste(&mut self.desc.edges, w, core, &win.crop(&a.desc.edges, core));
-        paste(&mut self.desc.g, w, core, &win.crop(&a.desc.g, core));
-        paste(&mut self.desc.curv, w, core, &win.crop(&a.desc.curv, core));
+        paste(&mut self.gb.texels, w, &at, &win.crop(&gb.texels, core));
+        paste(&mut self.gb.albedo, w, &at, &win.crop(&gb.albedo, core));
+        paste(&mut self.desc.edges, w, &at, &win.crop(&a.desc.edges, core));
+        paste(&mut self.desc.g, w, &at, &win.crop(&a.desc.g, core));
+        paste(&mut self.desc.curv, w, &at, &win.crop(&a.desc.curv, core));
     }
 }
 
