@@ -19,7 +19,8 @@ use std::sync::{Arc, Mutex, OnceLock};
 pub const MAX_SIDE: u32 = 16384;
 
 /// Bytes one pixel of a frame costs, all buffers and read-backs together (measured from the
-/// passes' buffers; see `check_size`).
+/// passes' buffers; see `check_size`; a diffusion pyramid adds about 20 more on either
+/// twin, which this leaves room for).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 200;
 /// What one tile of a frame cut into tiles holds (host and device together) unless its halo
 /// or the picture (`pipeline::tiled`: a tile may hold as much as the picture) asks for

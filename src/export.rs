@@ -72,8 +72,8 @@ impl FileData {
     }
 }
 
-/// Encodes `img` as PNG into `out`, a few rows at a time (the same settings as
-/// [`encode_png`]).
+/// Encodes `img` as PNG into `out`, 1 MiB of rows at a time, in IDAT chunks of 1 MiB (the
+/// same settings as [`encode_png`]).
 fn write_png(out: &mut impl Write, img: &RgbaImage) -> std::result::Result<(), png::EncodingError> {
     let mut enc = png::Encoder::new(out, img.width(), img.height());
     enc.set_color(png::ColorType::Rgba);
@@ -81,7 +81,7 @@ fn write_png(out: &mut impl Write, img: &RgbaImage) -> std::result::Result<(), p
     enc.set_compression(png::Compression::Balanced);
     enc.set_filter(png::Filter::Adaptive);
     let mut writer = enc.write_header()?;
-    let mut stream = writer.stream_writer()?;
+    let mut stream = writer.stream_writer_with_size(1 << 20)?;
     for rows in img.as_raw().chunks(1 << 20) {
         stream.write_all(rows)?;
     }
@@ -334,7 +334,8 @@ pub fn write_exr_bands(
         BlockDescription::ScanLines,
         LineOrder::Increasing,
     );
-    let (w, mut first) = (w as usize, 0usize);
+    // Rows held: `rows` from picture row `first`, of which those before `used` are written.
+    let (w, mut first, mut used) = (w as usize, 0usize, 0usize);
     let mut rows: Vec<Vec<f32>> = vec![Vec::new(); names.len()];
     let mut failure = None;
     let written = block::write(out, smallvec::smallvec![header], true, |meta, writer| {
@@ -343,7 +344,17 @@ pub fn write_exr_bands(
             while first + rows[0].len() / w < end {
                 match next() {
                     Ok(band) if band.len() == rows.len() && !band[0].is_empty() => {
-                        rows.iter_mut().zip(band).for_each(|(r, b)| r.extend(b));
+                        // Drop what is written (a few rows at most), then take the band.
+                        let done = (used - first) * w;
+                        for (r, b) in rows.iter_mut().zip(band) {
+                            if done == r.len() {
+                                *r = b;
+                            } else {
+                                r.drain(..done);
+                                r.extend(b);
+                            }
+                        }
+                        first = used;
                     }
                     Ok(_) => {
                         failure =
@@ -362,9 +373,7 @@ pub fn write_exr_bands(
                 line.write_samples_from_slice(values).expect("a line holds the picture's width");
             });
             writer.write_chunk(index, block.compress_to_chunk(&meta.headers)?)?;
-            let done = (end - first) * w;
-            rows.iter_mut().for_each(|r| drop(r.drain(..done)));
-            first = end;
+            used = end;
         }
         Ok(())
     });

@@ -95,8 +95,8 @@ pub fn diffusion(
 }
 
 /// One level of a [`Pyramid`]: per cell g, the conductance of the links to the right and
-/// down neighbours, and the share of the cell's pixels that are surface (its mass; 0 for
-/// background and for a cell that a barrier splits).
+/// down neighbours, and its mass: the share of its pixels that its members
+/// ([`Level::members`]) hold, 0 for background.
 #[derive(Clone)]
 struct Level {
     w: usize,

@@ -282,14 +282,17 @@ impl<'a> PyramidRun<'a> {
         // Steps on a coarse level, ping-ponging from cells[from]; returns where they end.
         let steps = |out: &mut Vec<_>, level: &GpuLevel, from: usize, count: u32| {
             let pair = self.pair(level.size, (0, 0), false);
-            for s in 0..count as usize {
-                let (a, b) = (&level.cells[(from + s) % 2], &level.cells[(from + s + 1) % 2]);
-                let bind = bind_buffers(
+            // Two bind groups, one for each way of the ping-pong.
+            let binds = [0, 1].map(|k| {
+                let (a, b) = (&level.cells[(from + k) % 2], &level.cells[(from + k + 1) % 2]);
+                bind_buffers(
                     self.gpu,
                     &passes.step.1,
                     &[(PAIR, &pair), (FINE, a), (FINE_MASS, &level.mass), (OUT, b)],
-                );
-                out.push((&passes.step.0, bind, level.size));
+                )
+            });
+            for s in 0..count as usize {
+                out.push((&passes.step.0, binds[s % 2].clone(), level.size));
             }
             (from + count as usize) % 2
         };

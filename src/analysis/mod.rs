@@ -104,8 +104,8 @@ pub const PYRAMID_ABOVE: u32 = 64;
 
 /// The most steps a pyramid runs at its coarsest level: it takes as few levels as keep
 /// the steps at most this (each level's cells are where a barrier that splits them costs
-/// accuracy), while the coarsest level's cost, under a quarter of a full-resolution step
-/// per step, stays below the exact diffusion's at [`PYRAMID_ABOVE`].
+/// accuracy), while the coarsest level's cost, at most a quarter of a full-resolution step
+/// per step, is at most the exact diffusion's at [`PYRAMID_ABOVE`].
 pub const COARSE_STEPS: u32 = 256;
 
 /// Steps of the plain diffusion at each finer level of a pyramid, after the coarser
@@ -113,11 +113,12 @@ pub const COARSE_STEPS: u32 = 256;
 /// the Hessian (a derivative) would otherwise show as cell-sized facets.
 pub const SMOOTH_STEPS: u32 = 4;
 
-/// A diffusion run coarse to fine (ARCHITECTURE.md, "The diffusion's pyramid"): g and the
-/// conductance are restricted `levels` times by 2x2 cells (g averaged by conductance, the
-/// conductance the cell's smallest, so a barrier stays one), the coarsest level diffuses
-/// `coarse_steps`, and each finer level interpolates the coarser one's values from the
-/// cells that are not barriers and smooths them by [`SMOOTH_STEPS`].
+/// A diffusion run coarse to fine (ARCHITECTURE.md, "The diffusion's pyramid"): the level
+/// is coarsened `levels` times by 2x2 cells (a cell stands for the heaviest group of its
+/// children that its inner links join; g is their mean by mass, a link the open share of
+/// the border between members), the coarsest level takes `coarse_steps` finite-volume
+/// steps, and each finer level interpolates the coarser one's values from linked cells only
+/// and smooths them by [`SMOOTH_STEPS`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Pyramid {
     /// Levels below full resolution: the coarsest cells are 2^levels pixels a side.
@@ -130,7 +131,8 @@ impl Pyramid {
     /// The pyramid whose blur matches `steps` exact ones, or `None` when they are few
     /// enough to run. The variances add up to the exact steps' N/2 pixels² per axis:
     /// `coarse_steps`·4^L/2 at the coarsest level, `SMOOTH_STEPS`·4^ℓ/2 at each finer level ℓ,
-    /// about (4^L − 1)/12 for the restriction's cells and 4^(ℓ+1)/6 for each interpolation.
+    /// about (4^L − 1)/12 for the coarsening's cells and 3·4^ℓ/4 for each interpolation (its
+    /// ¾, ¼ weights), (4^L − 1)/4 in all.
     pub fn for_steps(steps: u32) -> Option<Pyramid> {
         if steps <= PYRAMID_ABOVE {
             return None;
@@ -140,7 +142,7 @@ impl Pyramid {
             levels += 1;
         }
         let cells = 4f64.powi(levels as i32);
-        let extra = (cells - 1.0) * (1.0 / 12.0 + SMOOTH_STEPS as f64 / 6.0 + 2.0 / 9.0);
+        let extra = (cells - 1.0) * (1.0 / 12.0 + SMOOTH_STEPS as f64 / 6.0 + 1.0 / 4.0);
         let coarse_steps = ((steps as f64 / 2.0 - extra) * 2.0 / cells).round().max(1.0) as u32;
         Some(Pyramid { levels, coarse_steps })
     }

@@ -102,8 +102,8 @@ pub fn path_of(points: &[glam::Vec2], closed: bool) -> Option<tiny_skia::Path> {
 /// cover one anti-aliasing subsample more or less along their length (ARCHITECTURE.md).
 pub const BAND_ROWS: u32 = 2048;
 
-/// Rows drawn above and below a band and thrown away, so the strokes' round caps and
-/// joins that reach into a band from beyond its rows are drawn whole.
+/// Rows drawn above and below a band and thrown away: they keep tiny-skia's clip edge off
+/// the rows a band keeps.
 const BAND_MARGIN: u32 = 32;
 
 /// Where a band's pixmap lies in the picture: strokes are drawn with `transform`, and those
@@ -179,14 +179,14 @@ pub fn draw_over(img: &mut RgbaImage, lines: &[Polyline], style: &LineStyle) {
                     let n = line.points.len();
                     for (i, w) in widths[k].iter().enumerate() {
                         let seg = [line.points[i], line.points[(i + 1) % n]];
-                        if let Some(p) = path_of(&seg, false).filter(|_| band.touches(&seg, *w)) {
+                        if let Some(p) = band.touches(&seg, *w).then(|| path_of(&seg, false)).flatten() {
                             pixmap.stroke_path(&p, &paint, &round_stroke(*w), band.transform, None);
                         }
                     }
                 }
                 None => {
                     let width = style.width_of(line.kind);
-                    if let Some(p) = path(line).filter(|_| band.touches(&line.points, width)) {
+                    if let Some(p) = band.touches(&line.points, width).then(|| path(line)).flatten() {
                         pixmap.stroke_path(&p, &paint, &round_stroke(width), band.transform, None);
                     }
                 }

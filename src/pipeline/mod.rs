@@ -825,11 +825,12 @@ pub fn curvature(engine: &Engine, job: &CurvatureJob, output: &Path, raw: Option
     v.check_params(engine)?;
     let extras = Extras { lines: v.wants_lines(output), ..Default::default() };
     let subject = v.prepare(engine, None)?;
+    // The raw channels first, band by band into a file of their own beside the target (so
+    // the picture is not held meanwhile), then moved into place with the picture.
+    let written = raw.map(|raw| v.write_raw(engine, &subject, raw, &mut Timings::default())).transpose()?;
     let frame = curvature_of(engine, job, v, &subject, extras)?;
     let mut files = v.picture_files(output, frame.picture, &frame.lines, &frame.decor)?;
-    if let Some(raw) = raw {
-        // Band by band into a file of its own beside the target, then moved with the rest.
-        let written = v.write_raw(engine, &subject, raw, &mut Timings::default())?;
+    if let (Some(raw), Some(written)) = (raw, written) {
         files.push((raw, FileData::Written(written)));
     }
     export::write_files(&files)

@@ -13,9 +13,17 @@ use crate::GBuffer;
 use image::RgbaImage;
 use std::path::Path;
 
-/// Host bytes per output pixel of a tiled frame beside its tiles: the picture, and its PNG
-/// encoding at worst.
+/// Host bytes per output pixel of a tiled frame beside its tiles: the picture, and at most as
+/// much again for the band its strokes are composed on (`stroke::compose`; the PNG is
+/// encoded as it is written).
 const PICTURE_BYTES_PER_PIXEL: u64 = 8;
+
+/// Host bytes per pixel of a band of the raw EXR (a row of tiles' cores): its twelve float
+/// channels, which the EXR writer then holds (it keeps under 16 rows of the last band).
+const RAW_BAND_BYTES_PER_PIXEL: u64 = 48;
+/// The same for the one tile's core being copied into it: the G-buffer and descriptor
+/// (68) and their channels (48).
+const RAW_TILE_BYTES_PER_PIXEL: u64 = 116;
 
 impl ViewSpec {
     /// How far, in pixels of the frame at `scale`, a pixel of the descriptor reaches back
@@ -130,7 +138,7 @@ impl ViewSpec {
         timings: &mut Timings,
     ) -> Result<(GBuffer, Descriptor)> {
         let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
-        let mut out = Assembled::new(self.size, 0);
+        let mut out = Assembled::new(self.size, (0, 0));
         self.each_tile(engine, subject, (&plan, Extras::default()), timings, |tile, a, _| {
             out.add(tile, a);
             Ok(())
@@ -139,8 +147,8 @@ impl ViewSpec {
     }
 
     /// Writes the raw channels ([`export::RAW_CHANNELS`]) of the view at the output size as
-    /// an EXR beside `raw`, a row of tiles at a time: only one band of the G-buffer and
-    /// descriptor is held, whatever the size.
+    /// an EXR beside `raw`, a row of tiles at a time: only that row's channels (48 bytes a
+    /// pixel) and one tile's core are held, whatever the height.
     pub(super) fn write_raw(
         &self,
         engine: &Engine,
@@ -149,34 +157,48 @@ impl ViewSpec {
         timings: &mut Timings,
     ) -> Result<export::TempFile> {
         let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
+        let (side, rows) =
+            plan.tiles.iter().fold((0, 0), |(w, h), t| (w.max(t.core.w as u64), h.max(t.core.h as u64)));
+        let bytes = (self.size.0 as u64 * RAW_BAND_BYTES_PER_PIXEL + side * RAW_TILE_BYTES_PER_PIXEL) * rows;
+        crate::files::check_budget(self.size, bytes, "a row of tiles of the raw channels")?;
         let part = self.part(subject, 1)?;
-        let mut rows = plan.tiles.chunk_by(|a, b| a.core.y == b.core.y);
+        let w = self.size.0;
+        let mut tile_rows = plan.tiles.chunk_by(|a, b| a.core.y == b.core.y);
         export::TempFile::write(raw, |out| {
             export::write_exr_bands(out, raw, self.size, &export::RAW_CHANNELS, || {
-                let Some(row) = rows.next() else { return Ok(vec![]) };
-                let mut band = Assembled::new((self.size.0, row[0].core.h), row[0].core.y);
+                let Some(row) = tile_rows.next() else { return Ok(vec![]) };
+                let h = row[0].core.h;
+                let mut band = vec![vec![0.0f32; (w * h) as usize]; export::RAW_CHANNELS.len()];
                 for tile in row {
-                    band.add(tile, &self.analyse(engine, &part, tile.window, timings)?);
+                    let c = tile.core;
+                    let mut core = Assembled::new((c.w, c.h), (c.x, c.y));
+                    core.add(tile, &self.analyse(engine, &part, tile.window, timings)?);
+                    let at = Rect { y: 0, ..c };
+                    for (channel, (_, values)) in
+                        band.iter_mut().zip(export::raw_channels(&core.gb, &core.desc))
+                    {
+                        paste(channel, w, &at, &values);
+                    }
                 }
-                Ok(export::raw_channels(&band.gb, &band.desc).into_iter().map(|(_, v)| v).collect())
+                Ok(band)
             })
         })
     }
 }
 
-/// A G-buffer and descriptor at the output size (or a band of its rows from `top`), filled
+/// A G-buffer and descriptor at the output size (or a part of it from `origin`), filled
 /// tile by tile.
 pub(super) struct Assembled {
     gb: GBuffer,
     desc: Descriptor,
-    top: u32,
+    origin: (u32, u32),
 }
 
 impl Assembled {
-    pub(super) fn new((w, h): (u32, u32), top: u32) -> Assembled {
+    pub(super) fn new((w, h): (u32, u32), origin: (u32, u32)) -> Assembled {
         let n = (w * h) as usize;
         Assembled {
-            top,
+            origin,
             gb: GBuffer::new(w, h, (0.0, 0.0)),
             desc: Descriptor {
                 width: w,
@@ -192,7 +214,7 @@ impl Assembled {
     pub(super) fn add(&mut self, tile: &Tile, a: &Analysed) {
         let gb = a.gb.clone().in_model_units(&a.placement);
         let (win, core, w) = (&a.window, &tile.core, self.gb.width);
-        let at = Rect { y: core.y - self.top, ..*core };
+        let at = Rect { x: core.x - self.origin.0, y: core.y - self.origin.1, ..*core };
         self.gb.footprint = gb.footprint;
         paste(&mut self.gb.texels, w, &at, &win.crop(&gb.texels, core));
         paste(&mut self.gb.albedo, w, &at, &win.crop(&gb.albedo, core));

@@ -389,7 +389,7 @@ pub fn paint(img: &mut image::RgbaImage, strokes: &[HatchStroke]) {
     paint.set_color_rgba8(0, 0, 0, 255);
     compose(img, |pixmap, band| {
         for s in strokes {
-            if let Some(p) = path_of(&s.points, false).filter(|_| band.touches(&s.points, s.width)) {
+            if let Some(p) = band.touches(&s.points, s.width).then(|| path_of(&s.points, false)).flatten() {
                 pixmap.stroke_path(&p, &paint, &round_stroke(s.width), band.transform, None);
             }
         }
