@@ -28,8 +28,8 @@ done
 # A normal image of 8192² (the repository's DirectX webp scaled up; needs ImageMagick).
 if command -v convert >/dev/null; then
     convert tests/data/normalmaps/tile_0000.webp -filter Triangle -resize 8192x8192 "$out/normals-8k.png"
-    measure 8192x8192 curvature "$out/normals-8k.png" --supersample 1
-    measure 8192x8192 render "$out/normals-8k.png" --supersample 1
+    measure 8192x8192 curvature --normals "$out/normals-8k.png" --supersample 1
+    measure 8192x8192 render --normals "$out/normals-8k.png" --supersample 1
 fi
 # GL (llvmpipe through EGL) at a size that runs in tiles.
 run 7680x4320 curvature --supersample 1 --backend gl

@@ -139,6 +139,11 @@ impl GpuGBuffer {
         write(&out.texture, bytemuck::cast_slice(&gb.texels), compute::TEXEL_BYTES as u32);
         let albedo: Vec<half::f16> = gb.albedo.iter().flatten().map(|&v| half::f16::from_f32(v)).collect();
         write(&out.albedo, bytemuck::cast_slice(&albedo), 8);
+        // Written texels wait in staging memory for the next submission, and a frame whose
+        // passes run on the host submits none: each tile of a normal image kept 85 MB
+        // (7.5 GB at 8192²). Submitting now sends them, and waiting frees the staging.
+        gpu.queue.submit(std::iter::empty());
+        gpu.wait();
         out
     }
 

@@ -151,13 +151,14 @@ impl NormalImage {
         spec.size()?; // the declared size, checked before the pixels are decoded
         let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
-        let pixels = Pixels {
-            width,
-            height,
-            raw: bytemuck::pod_collect_to_vec(img.to_rgba32f().as_raw()),
-            is_float: matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F),
-            has_alpha: img.color().has_alpha(),
-        };
+        let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
+        let has_alpha = img.color().has_alpha();
+        // The decoded file goes as it is converted, and its floats are taken as RGBA
+        // quadruples without a copy where their allocation allows (an 8192² image is 1 GiB).
+        let floats = img.into_rgba32f().into_raw();
+        let raw = bytemuck::allocation::try_cast_vec(floats)
+            .unwrap_or_else(|(_, v)| bytemuck::pod_collect_to_vec(&v));
+        let pixels = Pixels { width, height, raw, is_float, has_alpha };
         let mask = spec.mask.as_deref().map(|m| read_mask(m, width, height)).transpose()?;
         let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
         let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
