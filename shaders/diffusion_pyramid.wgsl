@@ -79,6 +79,9 @@ fn coarse_link(p: vec2<i32>, d: vec2<i32>) -> f32 {
     return select(links.y, links.x, d.x != 0);
 }
 
+// A cell's four neighbours: left, right, up, down (the CPU twin's order).
+const NEIGHBOURS = array<vec2<i32>, 4>(vec2<i32>(-1, 0), vec2<i32>(1, 0), vec2<i32>(0, -1), vec2<i32>(0, 1));
+
 const CHILD = array<vec2<i32>, 4>(vec2<i32>(0, 0), vec2<i32>(1, 0), vec2<i32>(0, 1), vec2<i32>(1, 1));
 
 // Of the groups of surface children that the cell's inner links join, the one with the most
@@ -206,11 +209,10 @@ fn step(@builtin(global_invocation_id) id: vec3<u32>) {
     let own = fine[i];
     var sum = vec2<f32>(0.0);
     var open = 0.0;
-    let dirs = array<vec2<i32>, 4>(vec2<i32>(-1, 0), vec2<i32>(1, 0), vec2<i32>(0, -1), vec2<i32>(0, 1));
     for (var k = 0; k < 4; k++) {
-        let k_link = fine_link(p, dirs[k]);
+        let k_link = fine_link(p, NEIGHBOURS[k]);
         if (k_link > 0.0) {
-            sum += k_link * (fine[fine_index(p + dirs[k])].xy - own.xy);
+            sum += k_link * (fine[fine_index(p + NEIGHBOURS[k])].xy - own.xy);
             open += k_link;
         }
     }
@@ -273,10 +275,9 @@ fn prolong(@builtin(global_invocation_id) id: vec3<u32>) {
         } else {
             var sum = vec2<f32>(0.0);
             var weight = 0.0;
-            let dirs = array<vec2<i32>, 4>(vec2<i32>(-1, 0), vec2<i32>(1, 0), vec2<i32>(0, -1), vec2<i32>(0, 1));
-            for (var k = 0; k < 4; k++) {
-                let k_link = fine_link(p, dirs[k]);
-                let n = interpolated(p + dirs[k]);
+                    for (var k = 0; k < 4; k++) {
+                let k_link = fine_link(p, NEIGHBOURS[k]);
+                let n = interpolated(p + NEIGHBOURS[k]);
                 if (k_link > 0.0 && n.z > 0.0) {
                     sum += k_link * n.xy;
                     weight += k_link;

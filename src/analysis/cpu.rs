@@ -94,6 +94,9 @@ pub fn diffusion(
     g
 }
 
+/// A cell's four neighbours, in the shaders' order: left, right, up, down.
+const NEIGHBOURS: [(isize, isize); 4] = [(-1, 0), (1, 0), (0, -1), (0, 1)];
+
 /// One level of a [`Pyramid`]: per cell g, the conductance of the links to the right and
 /// down neighbours, and its mass: the share of its pixels that its members
 /// ([`Level::members`]) hold, 0 for background.
@@ -154,8 +157,7 @@ impl Level {
     fn stepped(&self, x: isize, y: isize) -> [f32; 2] {
         let gp = self.g[y as usize * self.w + x as usize];
         let (mut sum, mut open) = ([0.0f32; 2], 0.0f32);
-        // Same order as the shader: left, right, up, down.
-        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+        for (dx, dy) in NEIGHBOURS {
             let k = self.link(x, y, dx, dy);
             if k > 0.0 {
                 let q = self.g[self.at(x + dx, y + dy).expect("a linked cell")];
@@ -307,7 +309,7 @@ impl Level {
                     return v;
                 }
                 let (mut sum, mut weight) = ([0.0f32; 2], 0.0f32);
-                for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                for (dx, dy) in NEIGHBOURS {
                     let k = self.link(x, y, dx, dy);
                     if let Some(v) = self.interpolated(coarse, x + dx, y + dy).filter(|_| k > 0.0) {
                         sum = [sum[0] + k * v[0], sum[1] + k * v[1]];

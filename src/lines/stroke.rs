@@ -139,8 +139,7 @@ pub fn compose(img: &mut RgbaImage, draw: impl Fn(&mut Pixmap, Band)) {
         let row_bytes = 4 * w as usize;
         let rows = &img.as_raw()[p0 as usize * row_bytes..p1 as usize * row_bytes];
         for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(rows.chunks_exact(4)) {
-            let a = src[3] as u32;
-            dst.copy_from_slice(&[premul(src[0], a), premul(src[1], a), premul(src[2], a), a as u8]);
+            dst.copy_from_slice(&premultiplied(src));
         }
         draw(
             &mut pixmap,
@@ -153,9 +152,7 @@ pub fn compose(img: &mut RgbaImage, draw: impl Fn(&mut Pixmap, Band)) {
         let kept = &pixmap.data()[(y0 - p0) as usize * row_bytes..(y1 - p0) as usize * row_bytes];
         let out = &mut img.as_mut()[y0 as usize * row_bytes..y1 as usize * row_bytes];
         for (dst, src) in out.chunks_exact_mut(4).zip(kept.chunks_exact(4)) {
-            let a = src[3] as u32;
-            let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
-            dst.copy_from_slice(&[un(src[0]), un(src[1]), un(src[2]), src[3]]);
+            dst.copy_from_slice(&unpremultiplied(src));
         }
     }
 }
@@ -195,8 +192,18 @@ pub fn draw_over(img: &mut RgbaImage, lines: &[Polyline], style: &LineStyle) {
     })
 }
 
-fn premul(c: u8, a: u32) -> u8 {
-    ((c as u32 * a + 127) / 255) as u8
+/// Straight-alpha RGBA8 to tiny-skia's premultiplied.
+fn premultiplied(p: &[u8]) -> [u8; 4] {
+    let a = p[3] as u32;
+    let pre = |c: u8| ((c as u32 * a + 127) / 255) as u8;
+    [pre(p[0]), pre(p[1]), pre(p[2]), p[3]]
+}
+
+/// Premultiplied RGBA8 back to straight alpha.
+fn unpremultiplied(p: &[u8]) -> [u8; 4] {
+    let a = p[3] as u32;
+    let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
+    [un(p[0]), un(p[1]), un(p[2]), p[3]]
 }
 
 /// Scales every point by `s` (lines found at a supersampled resolution, drawn at 1x).
@@ -220,8 +227,7 @@ mod tests {
         let (w, h) = img.dimensions();
         let mut pixmap = Pixmap::new(w, h).unwrap();
         for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(img.pixels()) {
-            let a = src.0[3] as u32;
-            dst.copy_from_slice(&[premul(src.0[0], a), premul(src.0[1], a), premul(src.0[2], a), a as u8]);
+            dst.copy_from_slice(&premultiplied(&src.0));
         }
         let mut paint = Paint { anti_alias: true, ..Default::default() };
         paint.set_color_rgba8(
@@ -236,9 +242,7 @@ mod tests {
         }
         let mut out = img.clone();
         for (dst, src) in out.pixels_mut().zip(pixmap.data().chunks_exact(4)) {
-            let a = src[3] as u32;
-            let un = |c: u8| (c as u32 * 255 + a / 2).checked_div(a).map_or(0, |v| v.min(255) as u8);
-            dst.0 = [un(src[0]), un(src[1]), un(src[2]), src[3]];
+            dst.0 = unpremultiplied(src);
         }
         out
     }

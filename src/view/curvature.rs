@@ -143,11 +143,11 @@ pub fn render(
 /// How far beyond a window's pixels the view reads, frame pixels of a view supersampled
 /// `k` times: the ink's dilation, and the streaks' streamlines.
 pub fn reach(style: &CurvatureStyle, k: u32) -> u32 {
-    let ink = k / 2;
+    // The streamlines (8k + 2) always reach beyond the ink (k/2).
     if style.lic {
-        ink.max(crate::view::lic::reach(k))
+        crate::view::lic::reach(k)
     } else {
-        ink
+        k / 2
     }
 }
 

@@ -156,9 +156,7 @@ impl Field {
     }
 
     fn index(&self, p: Vec2) -> Option<usize> {
-        let (x, y) = (p.x.floor(), p.y.floor());
-        (x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height)
-            .then(|| y as usize * self.width + x as usize)
+        pixel_at(p, (self.width, self.height))
     }
 
     fn open_at(&self, p: Vec2) -> bool {
@@ -198,6 +196,13 @@ impl Field {
         let points: Vec<Vec2> = line.into_iter().map(|p| p / k as f32).collect();
         HatchStroke { points: crate::lines::extract::simplify(&points, false, 0.1), width }
     }
+}
+
+/// The index of the pixel of a `w` x `h` row-major image that holds point `p` (pixel
+/// units, 0,0 the top-left corner), if any.
+pub(crate) fn pixel_at(p: Vec2, (w, h): (usize, usize)) -> Option<usize> {
+    let (x, y) = (p.x.floor(), p.y.floor());
+    (x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
 }
 
 /// The unit direction of the doubled angle `doubled` (cos 2θ, sin 2θ, scaled by how

@@ -8,7 +8,7 @@
 use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
 use crate::occlusion::hash;
-use crate::view::hatch::{axial, Field};
+use crate::view::hatch::{axial, pixel_at, Field};
 use glam::Vec2;
 
 /// How far a streamline runs each way, output pixels.
@@ -30,31 +30,32 @@ pub fn factors(desc: &Descriptor, gb: &GBuffer, range: f32, (k, origin): (u32, (
     use rayon::prelude::*;
     let values = Field::values(desc, gb, range);
     let (w, h) = (desc.width as usize, desc.height as usize);
-    let noise = |j: usize| {
-        let (x, y) = ((j % w) as u32 + origin.0, (j / w) as u32 + origin.1);
-        (hash((x / k) ^ hash(y / k)) >> 8) as f32 * (1.0 / 16_777_216.0)
-    };
+    // One value an output pixel of the frame, so windows of tiles draw the same noise.
+    let noise: Vec<f32> = (0..w * h)
+        .into_par_iter()
+        .map(|j| {
+            let (x, y) = ((j % w) as u32 + origin.0, (j / w) as u32 + origin.1);
+            (hash((x / k) ^ hash(y / k)) >> 8) as f32 * (1.0 / 16_777_216.0)
+        })
+        .collect();
     let step = k as f32 / STEPS_PER_PIXEL;
     let steps = (LENGTH * STEPS_PER_PIXEL).round() as usize;
-    let index = |p: Vec2| {
-        let (x, y) = (p.x.floor(), p.y.floor());
-        (x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
-    };
     (0..w * h)
         .into_par_iter()
         .map(|i| {
-            let (doubled, open, _, strength) = values[i];
-            let Some(start) = axial(doubled, Vec2::X).filter(|_| open) else { return 1.0 };
+            // Closed pixels (outline, silhouettes, creases) have no direction: `axial` stops there.
+            let (doubled, _, _, strength) = values[i];
+            let Some(start) = axial(doubled, Vec2::X) else { return 1.0 };
             let centre = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
-            let (mut sum, mut count) = (noise(i), 1.0f32);
+            let (mut sum, mut count) = (noise[i], 1.0f32);
             for sign in [1.0, -1.0] {
                 let (mut p, mut heading) = (centre, start * sign);
                 for _ in 0..steps {
                     p += heading * step;
-                    let Some(j) = index(p).filter(|&j| values[j].1) else { break };
+                    let Some(j) = pixel_at(p, (w, h)) else { break };
                     let Some(d) = axial(values[j].0, heading) else { break };
                     heading = d;
-                    sum += noise(j);
+                    sum += noise[j];
                     count += 1.0;
                 }
             }
