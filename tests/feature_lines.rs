@@ -171,3 +171,40 @@ fn real_meshes_give_strokes_not_fragments_and_svg_groups_per_kind() {
         "one group per kind present"
     );
 }
+
+/// Each kind's lines do not depend on which other kinds are asked for: a pixel side may
+/// hold a ridge's or valley's crossing and a suggestive contour's at once.
+#[test]
+fn kinds_found_together_are_the_kinds_found_alone() {
+    // Grooves across each other: their valleys, ridges and suggestive contours cross.
+    let (a, sigma) = (30.0f32, 14.0f32);
+    let across: Vec<(Vec2, f32)> =
+        [(0.1f32, -60.0f32), (1.2, 0.0), (2.3, 40.0)].map(|(t, o)| (Vec2::from_angle(t), o)).to_vec();
+    let gb = height_field(256, |p| {
+        across.iter().fold((0.0, Vec2::ZERO), |(z, g), &(n, o)| {
+            let x = n.dot(p) - o;
+            let e = (-x * x / (2.0 * sigma * sigma)).exp();
+            (z - a * e, g + n * (a * e * x / (sigma * sigma)))
+        })
+    });
+    let d = cpu::descriptor(&gb, &AnalysisParams { scale: 0.005, ..Default::default() }).unwrap();
+    let lines = |ridges, valleys, suggestive| {
+        let p = FeatureParams { ridges, valleys, suggestive, ..Default::default() };
+        let mut out: Vec<String> = features::extract(&gb, &d, &p, &LineParams::default())
+            .iter()
+            .map(|l| format!("{:?} {:?}", l.kind, l.points))
+            .collect();
+        out.sort();
+        out
+    };
+    let (ridges_valleys, suggestive) = (lines(true, true, false), lines(false, false, true));
+    assert!(
+        ridges_valleys.len() > 4 && suggestive.len() > 4,
+        "{} and {}",
+        ridges_valleys.len(),
+        suggestive.len()
+    );
+    let mut alone = [ridges_valleys, suggestive].concat();
+    alone.sort();
+    assert_eq!(lines(true, true, true), alone);
+}

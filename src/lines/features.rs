@@ -15,7 +15,6 @@ use crate::analysis::Descriptor;
 use crate::gbuffer::GBuffer;
 use crate::tiles::Rect;
 use glam::Vec2;
-use std::collections::HashMap;
 
 /// Which feature lines to find, and their thresholds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,13 +75,24 @@ impl FeatureParams {
 /// Below this (|κ1| − |κ2|) / (|κ1| + |κ2|) the principal directions are not followed.
 const ANISOTROPY: f32 = 0.2;
 
-/// Per pixel: the derivative whose zero crossings are the lines, the direction it is taken
-/// along (axial, image axes, y down), the kind a crossing there would be, and the value a
-/// crossing must exceed (already compared with the threshold: `None` below it).
-struct Field {
-    /// (g, direction, kind) per pixel, together: one pass writes them.
-    px: Vec<(f32, Vec2, Option<LineKind>)>,
-    /// Maxima (ridges, valleys) or minima (suggestive contours) of the underlying value.
+/// One pixel of a field: the derivative `g` whose zero crossings are the lines, the
+/// direction it is taken along (axial, image axes, y down), and the kind a crossing there
+/// would be (`None` below the threshold, near outlines, or where no direction is followed).
+#[derive(Clone, Copy, Debug)]
+struct Texel {
+    g: f32,
+    dir: Vec2,
+    kind: Option<LineKind>,
+}
+
+/// A pixel where no line can cross.
+const NO_LINE: Texel = Texel { g: 0.0, dir: Vec2::ZERO, kind: None };
+
+/// A field: its texel at a pixel of the window (one where the interior mask holds, so its
+/// stencils stay inside), and whether its lines are maxima (ridges, valleys) or minima
+/// (suggestive contours) of the value it differentiates.
+struct Field<F> {
+    texel: F,
     maxima: bool,
 }
 
@@ -98,7 +108,7 @@ pub fn extract(gb: &GBuffer, desc: &Descriptor, params: &FeatureParams, lines: &
 /// lower one), and for each segment where a scan of the whole frame finds it.
 #[derive(Debug, Default)]
 pub(crate) struct Segments {
-    pub(crate) at: HashMap<u32, (Vec2, LineKind)>,
+    pub(crate) at: Vec<(u32, Vec2, LineKind)>,
     pub(crate) list: Vec<(u64, LineKind, u32, u32)>,
 }
 
@@ -110,14 +120,27 @@ impl Segments {
         depth: &(dyn Fn(Vec2) -> f32 + Sync),
     ) -> Vec<Polyline> {
         self.list.sort_unstable_by_key(|s| s.0);
-        let pos = |id: u32| self.at.get(&id).map_or(Vec2::ZERO, |c| c.0);
+        // A side may hold a crossing of each field, and sides shared by two tiles' cells
+        // come twice, alike: crossings are known by side and kind.
+        let key = |c: &(u32, Vec2, LineKind)| (c.0, c.2 as u8);
+        self.at.sort_unstable_by_key(key);
+        self.at.dedup_by_key(|c| key(c));
+        // Chained by their rank (which keeps the sides' order).
+        let rank = |side: u32, kind: LineKind| {
+            self.at.binary_search_by_key(&(side, kind as u8), key).expect("a segment's ends are kept") as u32
+        };
+        let pos = |r: u32| self.at[r as usize].1;
         // Kinds chain independently: in parallel, gathered in `LineKind::ALL` order.
         use rayon::prelude::*;
         let per_kind: Vec<Vec<Polyline>> = LineKind::ALL
             .par_iter()
             .map(|&kind| {
-                let edges: Vec<(u32, u32)> =
-                    self.list.iter().filter(|s| s.1 == kind).map(|s| (s.2, s.3)).collect();
+                let edges: Vec<(u32, u32)> = self
+                    .list
+                    .iter()
+                    .filter(|s| s.1 == kind)
+                    .map(|s| (rank(s.2, kind), rank(s.3, kind)))
+                    .collect();
                 match edges.is_empty() {
                     true => vec![],
                     false => chain_polylines(edges, &pos, depth, params, kind),
@@ -144,19 +167,17 @@ pub(crate) fn segments(
     (window, core, frame): (Rect, Rect, (u32, u32)),
 ) -> Segments {
     let interior = interior_mask(gb, desc, params.margin);
-    let part = (window, core, frame.0);
-    // The two fields are independent: found side by side.
-    let (mut out, suggestive) = rayon::join(
-        || match params.ridges || params.valleys {
-            true => cell_segments(&curvature_field(gb, desc, params, &interior), gb, part),
-            false => Segments::default(),
-        },
-        || match params.suggestive {
-            true => cell_segments(&suggestive_field(gb, params, &interior, frame.1), gb, part),
-            false => Segments::default(),
-        },
-    );
-    out.extend(suggestive);
+    let (w, h) = (gb.width as usize, frame.1 as f32);
+    let part = ((w, gb.height as usize), (window, core, frame.0));
+    let mut out = Segments::default();
+    if params.ridges || params.valleys {
+        let texel = |i: usize| curvature_texel(desc, params, (&interior, w), i);
+        out.extend(cell_segments(&Field { texel, maxima: true }, part));
+    }
+    if params.suggestive {
+        let texel = |i: usize| suggestive_texel(gb, params, (&interior, w), h, i);
+        out.extend(cell_segments(&Field { texel, maxima: false }, part));
+    }
     out
 }
 
@@ -200,63 +221,55 @@ fn interior_mask(gb: &GBuffer, desc: &Descriptor, margin: f32) -> Vec<bool> {
     interior
 }
 
-/// Central differences of `v` at pixel `i` (x right, y down), per pixel.
-fn gradient(v: &[f32], w: usize, i: usize) -> Vec2 {
-    Vec2::new(0.5 * (v[i + 1] - v[i - 1]), 0.5 * (v[i + w] - v[i - w]))
-}
-
-fn curvature_field(gb: &GBuffer, desc: &Descriptor, p: &FeatureParams, interior: &[bool]) -> Field {
-    use rayon::prelude::*;
-    let n = gb.texels.len();
-    let w = gb.width as usize;
+/// The ridge and valley field at pixel `i` of a window `w` pixels wide: the derivative of
+/// the larger |κ| along its own principal direction.
+fn curvature_texel(desc: &Descriptor, p: &FeatureParams, (interior, w): (&[bool], usize), i: usize) -> Texel {
+    if !interior[i] {
+        return NO_LINE;
+    }
+    let [ku, kv, ux, uy] = desc.curv[i];
+    let (a, b) = (ku.abs(), kv.abs());
+    // Near an umbilic (a round cap, a sphere) the principal direction is arbitrary and
+    // every direction crosses zero: no line there.
+    if a.max(b) < p.curvature_threshold || (a - b).abs() < ANISOTROPY * (a + b) {
+        return NO_LINE;
+    }
     // The principal curvature of larger magnitude, and its direction in image axes.
-    let larger = |i: usize| {
-        let (ku, kv, u) = (desc.ku(i), desc.kv(i), desc.u(i));
-        if ku.abs() >= kv.abs() {
-            (ku, Vec2::new(u.x, -u.y))
-        } else {
-            (kv, Vec2::new(u.y, u.x))
-        }
+    let (k, dir) = if a >= b { (ku, Vec2::new(ux, -uy)) } else { (kv, Vec2::new(uy, ux)) };
+    let kind = match k > 0.0 {
+        true if p.valleys => LineKind::Valley,
+        false if p.ridges => LineKind::Ridge,
+        _ => return NO_LINE,
     };
-    let mag: Vec<f32> = (0..n).into_par_iter().map(|i| larger(i).0.abs()).collect();
-    let texel = |i: usize| {
-        let (k, d) = larger(i);
-        let (a, b) = (desc.ku(i).abs(), desc.kv(i).abs());
-        // Near an umbilic (a round cap, a sphere) the principal direction is arbitrary and
-        // every direction crosses zero: no line there.
-        if !interior[i] || mag[i] < p.curvature_threshold || (a - b).abs() < ANISOTROPY * (a + b) {
-            return (0.0, d, None);
-        }
-        let kind = match k > 0.0 {
-            true if p.valleys => Some(LineKind::Valley),
-            false if p.ridges => Some(LineKind::Ridge),
-            _ => None,
-        };
-        (gradient(&mag, w, i).dot(d), d, kind)
-    };
-    Field { px: (0..n).into_par_iter().map(texel).collect(), maxima: true }
+    let mag = |j: usize| desc.curv[j][0].abs().max(desc.curv[j][1].abs());
+    let gradient = Vec2::new(0.5 * (mag(i + 1) - mag(i - 1)), 0.5 * (mag(i + w) - mag(i - w)));
+    Texel { g: gradient.dot(dir), dir, kind: Some(kind) }
 }
 
-/// Suggestive contours of `gb`, a G-buffer of (or in) a frame `height` pixels tall.
-fn suggestive_field(gb: &GBuffer, p: &FeatureParams, interior: &[bool], height: u32) -> Field {
-    use rayon::prelude::*;
-    let (w, h) = (gb.width as usize, height as f32);
-    let nz: Vec<f32> = gb.texels.iter().map(|t| t[2]).collect();
-    let texel = |i: usize| {
-        if !interior[i] {
-            return (0.0, Vec2::ZERO, None);
-        }
-        // The Hessian of n_z (per pixel²) and its eigenvector of largest eigenvalue.
-        let (xx, yy) = (nz[i + 1] - 2.0 * nz[i] + nz[i - 1], nz[i + w] - 2.0 * nz[i] + nz[i - w]);
-        let xy = 0.25 * (nz[i + w + 1] - nz[i + w - 1] - nz[i - w + 1] + nz[i - w - 1]);
-        let (mean, diff) = (0.5 * (xx + yy), (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt());
-        if (mean + diff) * h * h < p.suggestive_threshold {
-            return (0.0, Vec2::ZERO, None);
-        }
-        let d = half_angle(Vec2::new(xx - yy, 2.0 * xy));
-        (gradient(&nz, w, i).dot(d), d, Some(LineKind::Suggestive))
-    };
-    Field { px: (0..nz.len()).into_par_iter().map(texel).collect(), maxima: false }
+/// The suggestive-contour field at pixel `i` of a window `w` pixels wide, in (or of) a
+/// frame `height` pixels tall: the derivative of n_z across the direction in which it
+/// curves most.
+fn suggestive_texel(
+    gb: &GBuffer,
+    p: &FeatureParams,
+    (interior, w): (&[bool], usize),
+    height: f32,
+    i: usize,
+) -> Texel {
+    if !interior[i] {
+        return NO_LINE;
+    }
+    let nz = |j: usize| gb.texels[j][2];
+    // The Hessian of n_z (per pixel²) and its eigenvector of largest eigenvalue.
+    let (xx, yy) = (nz(i + 1) - 2.0 * nz(i) + nz(i - 1), nz(i + w) - 2.0 * nz(i) + nz(i - w));
+    let xy = 0.25 * (nz(i + w + 1) - nz(i + w - 1) - nz(i - w + 1) + nz(i - w - 1));
+    let (mean, diff) = (0.5 * (xx + yy), (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt());
+    if (mean + diff) * height * height < p.suggestive_threshold {
+        return NO_LINE;
+    }
+    let dir = half_angle(Vec2::new(xx - yy, 2.0 * xy));
+    let gradient = Vec2::new(0.5 * (nz(i + 1) - nz(i - 1)), 0.5 * (nz(i + w) - nz(i - w)));
+    Texel { g: gradient.dot(dir), dir, kind: Some(LineKind::Suggestive) }
 }
 
 /// The unit vector at half the angle of `doubled` (x ≥ 0, as `from_angle(atan2 / 2)` gives),
@@ -269,103 +282,155 @@ fn half_angle(doubled: Vec2) -> Vec2 {
 }
 
 /// Where `g` crosses zero between pixels `a` and `b` (`step` from a to b), as the fraction
-/// of the way, if that crossing is an extremum of the kind the field wants.
-fn crossing(f: &Field, a: usize, b: usize, step: Vec2) -> Option<(f32, LineKind)> {
-    let ((ga, da, ka), (gb, db, kb)) = (f.px[a], f.px[b]);
-    let kind = ka?;
-    if kb != Some(kind) {
+/// of the way, if that crossing is an extremum of the kind the field wants (`maxima`).
+fn crossing(maxima: bool, a: Texel, b: Texel, step: Vec2) -> Option<(f32, LineKind)> {
+    let kind = a.kind?;
+    if b.kind != Some(kind) {
         return None;
     }
     // Directions are axial: g is odd in the direction, so b's is read along a's.
-    let gb = if da.dot(db) < 0.0 { -gb } else { gb };
-    let along = da.dot(step);
+    let gb = if a.dir.dot(b.dir) < 0.0 { -b.g } else { b.g };
+    let along = a.dir.dot(step);
     if along.abs() < 0.2 {
         return None;
     }
     // A maximum: g falls through zero moving along +dir (a minimum: it rises).
-    let s = along.signum() * if f.maxima { 1.0 } else { -1.0 };
-    (ga * s > 0.0 && gb * s < 0.0).then(|| (ga / (ga - gb), kind))
+    let s = along.signum() * if maxima { 1.0 } else { -1.0 };
+    (a.g * s > 0.0 && gb * s < 0.0).then(|| (a.g / (a.g - gb), kind))
 }
 
-/// The segments of one field: crossings on pixel sides, joined inside each 2x2 cell whose
-/// top-left pixel lies in `core`, in frame terms (see [`segments`]).
-fn cell_segments(f: &Field, gb: &GBuffer, (window, core, frame_w): (Rect, Rect, u32)) -> Segments {
+/// Rows of cells a band of the scan takes: its texels (one row more) stay in cache.
+const BAND_ROWS: usize = 16;
+
+/// The segments of one field, in a window of `size` pixels: crossings on pixel sides,
+/// joined inside each 2x2 cell whose top-left pixel lies in `core`, in frame terms (see
+/// [`segments`]). Bands of rows run in parallel; each finds its texels once.
+fn cell_segments<F: Fn(usize) -> Texel + Sync>(
+    f: &Field<F>,
+    ((w, h), (window, core, frame_w)): ((usize, usize), (Rect, Rect, u32)),
+) -> Segments {
     use rayon::prelude::*;
-    let (w, h) = (gb.width as usize, gb.height as usize);
-    let at_frame = |i: usize| ((i % w) as u32 + window.x, (i / w) as u32 + window.y);
-    let frame_index = |i: usize| {
-        let (x, y) = at_frame(i);
-        y as u64 * frame_w as u64 + x as u64
-    };
-    let side = |i: usize, down: bool| (2 * frame_index(i) + down as u64) as u32;
-    let centre = |i: usize| {
-        let (x, y) = at_frame(i);
-        Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
-    };
-    // Only pixels of some kind can start a crossing: a sparse list, then a map by side.
-    let found: Vec<(usize, bool, Vec2, LineKind)> = (0..w * h)
-        .into_par_iter()
-        .filter(|&i| f.px[i].2.is_some())
-        .flat_map_iter(|i| {
-            let (x, y) = (i % w, i / w);
-            let right = (x + 1 < w).then(|| (false, i + 1, Vec2::X));
-            let down = (y + 1 < h).then(|| (true, i + w, Vec2::Y));
-            [right, down].into_iter().flatten().filter_map(move |(down, j, step)| {
-                crossing(f, i, j, step).map(|(t, k)| (i, down, centre(i) + step * t, k))
-            })
-        })
-        .collect();
-    let at: HashMap<u32, (Vec2, LineKind)> = found.iter().map(|&(i, d, p, k)| (side(i, d), (p, k))).collect();
-    // The cells touching a crossing: a right side bounds the cells above and below it, a
-    // lower side those left and right of it (cell (x, y) spans pixels x..x+1, y..y+1).
-    let mut cells: Vec<usize> = Vec::new();
-    for &(i, down, _, _) in &found {
-        cells.push(i);
-        if down && i % w > 0 {
-            cells.push(i - 1);
-        } else if !down && i >= w {
-            cells.push(i - w);
-        }
-    }
-    cells.sort_unstable();
-    cells.dedup();
     let inside = window.local(&core);
-    let in_core = |i: usize| {
-        let (x, y) = ((i % w) as u32, (i / w) as u32);
-        x >= inside.x && y >= inside.y && x < inside.x + inside.w && y < inside.y + inside.h
-    };
-    let mut out = Segments::default();
-    for i in cells.into_iter().filter(|&i| in_core(i)) {
-        if i % w + 1 >= w || i / w + 1 >= h {
-            continue;
-        }
-        // The cell's four sides: top, bottom, left, right.
-        let sides = [side(i, false), side(i + w, false), side(i, true), side(i + 1, true)];
-        for (j, &(a, b)) in cell_pairs(&sides, &at).iter().enumerate() {
-            out.list.push((4 * frame_index(i) + j as u64, at[&a].1, a, b));
-            for s in [a, b] {
-                out.at.insert(s, at[&s]);
-            }
-        }
+    // Cells need their right and lower pixels in the window.
+    let cols = (inside.x as usize, (inside.x + inside.w).min(w as u32 - 1) as usize);
+    let rows = (inside.y as usize, (inside.y + inside.h).min(h as u32 - 1) as usize);
+    if cols.0 >= cols.1 || rows.0 >= rows.1 {
+        return Segments::default();
     }
+    let scan = Scan { w, window, frame_w, cols };
+    let bands: Vec<Segments> = (rows.0..rows.1)
+        .step_by(BAND_ROWS)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|top| scan.band(f, top..(top + BAND_ROWS).min(rows.1)))
+        .collect();
+    let mut out = Segments::default();
+    bands.into_iter().for_each(|b| out.extend(b));
     out
 }
 
-/// The crossings of one cell joined in pairs of one kind: two join; four (a saddle) join as
-/// the two shortest pairs.
-fn cell_pairs(sides: &[u32; 4], at: &HashMap<u32, (Vec2, LineKind)>) -> smallvec::SmallVec<[(u32, u32); 2]> {
-    let mut found = smallvec::SmallVec::<[(u32, Vec2, LineKind); 4]>::new();
-    for &s in sides {
-        if let Some(&(p, k)) = at.get(&s) {
-            found.push((s, p, k));
-        }
+/// Where a field's cells are scanned: the window (`w` pixels wide) in its frame, and the
+/// columns `cols.0..cols.1` of cells.
+struct Scan {
+    w: usize,
+    window: Rect,
+    frame_w: u32,
+    cols: (usize, usize),
+}
+
+impl Scan {
+    /// The frame side id of the side right of (or, `down`, below) window pixel (x, y).
+    fn side(&self, (x, y): (usize, usize), down: bool) -> u32 {
+        let at = (y as u64 + self.window.y as u64) * self.frame_w as u64 + x as u64 + self.window.x as u64;
+        (2 * at + down as u64) as u32
     }
-    let same = |a: usize, b: usize| found[a].2 == found[b].2;
-    let pair = |a: usize, b: usize| (found[a].0, found[b].0);
-    match found.len() {
+
+    /// The segments of the cells in rows `cells` (window rows).
+    fn band<F: Fn(usize) -> Texel + Sync>(&self, f: &Field<F>, cells: std::ops::Range<usize>) -> Segments {
+        let (x0, cw) = (self.cols.0, self.cols.1 - self.cols.0 + 1);
+        let rows = cells.len() + 1;
+        let mut texels = Vec::with_capacity(rows * cw);
+        for y in cells.start..cells.start + rows {
+            texels.extend((y * self.w + x0..y * self.w + x0 + cw).map(&f.texel));
+        }
+        // Crossings found, and by side: 1 + their index (0: none), on the right of each
+        // pixel (every row of texels) and below it (all but the last).
+        let (mut found, mut found_at): (Vec<(u32, Vec2, LineKind)>, Vec<(usize, bool)>) = (vec![], vec![]);
+        let (mut right, mut below) = (vec![0u32; rows * cw], vec![0u32; rows * cw]);
+        for ry in 0..rows {
+            let y = cells.start + ry;
+            for cx in 0..cw {
+                let k = ry * cw + cx;
+                if texels[k].kind.is_none() {
+                    continue;
+                }
+                let x = x0 + cx;
+                let centre = Vec2::new(
+                    (x as u32 + self.window.x) as f32 + 0.5,
+                    (y as u32 + self.window.y) as f32 + 0.5,
+                );
+                let mut add = |into: &mut Vec<u32>, j: usize, step: Vec2, down: bool| {
+                    if let Some((t, kind)) = crossing(f.maxima, texels[k], texels[j], step) {
+                        found.push((self.side((x, y), down), centre + step * t, kind));
+                        found_at.push((k, down));
+                        into[k] = found.len() as u32;
+                    }
+                };
+                if cx + 1 < cw {
+                    add(&mut right, k + 1, Vec2::X, false);
+                }
+                if ry + 1 < rows {
+                    add(&mut below, k + cw, Vec2::Y, true);
+                }
+            }
+        }
+        let mut out = Segments::default();
+        let mut kept = vec![false; found.len()];
+        for k in touched(&found_at, (cw, cells.len())) {
+            let (ry, cx) = (k / cw, k % cw);
+            // The cell's four sides: top, bottom, left, right.
+            let sides = [right[k], right[k + cw], below[k], below[k + 1]];
+            let order = 4 * (self.side((x0 + cx, cells.start + ry), false) as u64 / 2);
+            for (j, (a, b)) in cell_pairs(&sides, &found).into_iter().enumerate() {
+                out.list.push((order + j as u64, found[a].2, found[a].0, found[b].0));
+                kept[a] = true;
+                kept[b] = true;
+            }
+        }
+        out.at = found.into_iter().zip(kept).filter_map(|(c, k)| k.then_some(c)).collect();
+        out
+    }
+}
+
+/// The cells (`k = row · cw + column`, in a band of `rows` rows of cells `cw - 1` wide) that
+/// have a crossing `(k, down)` on their sides, in scan order: a side on the right of a pixel
+/// bounds the cells below and above it, one below a pixel those right and left of it.
+fn touched(crossings: &[(usize, bool)], (cw, rows): (usize, usize)) -> Vec<usize> {
+    let mut cells = Vec::with_capacity(2 * crossings.len());
+    for &(k, down) in crossings {
+        let (ry, cx) = (k / cw, k % cw);
+        let (this, other) = match down {
+            false => (ry < rows, (ry > 0).then(|| k - cw)),
+            true => (cx + 1 < cw, (cx > 0).then(|| k - 1)),
+        };
+        cells.extend(this.then_some(k).into_iter().chain(other));
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+}
+
+/// The crossings (1 + their index in `found`, 0: none) of one cell's sides joined in pairs
+/// of one kind: two join; four (a saddle) join as the two shortest pairs.
+fn cell_pairs(sides: &[u32; 4], found: &[(u32, Vec2, LineKind)]) -> smallvec::SmallVec<[(usize, usize); 2]> {
+    let here: smallvec::SmallVec<[usize; 4]> =
+        sides.iter().filter(|&&s| s > 0).map(|&s| s as usize - 1).collect();
+    let same = |a: usize, b: usize| found[here[a]].2 == found[here[b]].2;
+    let pair = |a: usize, b: usize| (here[a], here[b]);
+    match here.len() {
         2 if same(0, 1) => smallvec::smallvec![pair(0, 1)],
         4 => {
-            let len = |a: usize, b: usize| found[a].1.distance(found[b].1);
+            let len = |a: usize, b: usize| found[here[a]].1.distance(found[here[b]].1);
             [((0, 1), (2, 3)), ((0, 2), (1, 3)), ((0, 3), (1, 2))]
                 .into_iter()
                 .filter(|&(p, q)| same(p.0, p.1) && same(q.0, q.1))

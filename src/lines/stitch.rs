@@ -47,7 +47,7 @@ impl Stitch {
     ) {
         let found = segments(gb, desc, features, (window, core, self.frame));
         let w = self.frame.0;
-        self.keep_depths(gb, window, found.at.keys().map(|&side| (side / 2 % w, side / 2 / w)), params);
+        self.keep_depths(gb, window, found.at.iter().map(|c| (c.0 / 2 % w, c.0 / 2 / w)), params);
         self.features.extend(found);
     }
 
