@@ -384,36 +384,70 @@ fn pruned_chains(
     chain(&edges)
 }
 
+/// The corners of a set of edges and, for each, the edges that meet there (in edge order):
+/// corners by rank among the sorted distinct ones, adjacency in one flat list.
+struct Graph {
+    /// The distinct corners, sorted.
+    corners: Vec<Corner>,
+    /// Each edge's two ends, by rank.
+    ends: Vec<(usize, usize)>,
+    /// Where each corner's edges start in `edges` (one more entry than corners).
+    first: Vec<usize>,
+    edges: Vec<usize>,
+}
+
+impl Graph {
+    fn new(edges: &[(Corner, Corner)]) -> Graph {
+        let mut corners: Vec<Corner> = edges.iter().flat_map(|&(a, b)| [a, b]).collect();
+        corners.sort_unstable();
+        corners.dedup();
+        let rank = |c: Corner| corners.binary_search(&c).expect("every end is a corner");
+        let ends: Vec<(usize, usize)> = edges.iter().map(|&(a, b)| (rank(a), rank(b))).collect();
+        let mut first = vec![0; corners.len() + 1];
+        ends.iter().for_each(|&(a, b)| [a, b].into_iter().for_each(|c| first[c + 1] += 1));
+        (1..first.len()).for_each(|c| first[c] += first[c - 1]);
+        let (mut fill, mut list) = (first.clone(), vec![0; 2 * edges.len()]);
+        for (k, &(a, b)) in ends.iter().enumerate() {
+            for c in [a, b] {
+                list[fill[c]] = k;
+                fill[c] += 1;
+            }
+        }
+        Graph { corners, ends, first, edges: list }
+    }
+
+    /// The edges at corner `c` (a rank).
+    fn at(&self, c: usize) -> &[usize] {
+        &self.edges[self.first[c]..self.first[c + 1]]
+    }
+}
+
 /// Chains edges into maximal paths through corners of degree 2; the rest are closed loops.
 /// Paths start at free ends, then at junctions.
 fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
-    let mut adj: HashMap<Corner, Vec<usize>> = HashMap::new();
-    for (k, &(a, b)) in edges.iter().enumerate() {
-        adj.entry(a).or_default().push(k);
-        adj.entry(b).or_default().push(k);
-    }
+    let g = Graph::new(edges);
     let mut used = vec![false; edges.len()];
-    let other = |k: usize, c: Corner| if edges[k].0 == c { edges[k].1 } else { edges[k].0 };
-    let walk = |start: Corner, first: usize, used: &mut Vec<bool>| -> (Vec<Corner>, Vec<usize>) {
-        let (mut corners, mut ids, mut at, mut k) = (vec![start], vec![], start, first);
+    let other = |k: usize, c: usize| if g.ends[k].0 == c { g.ends[k].1 } else { g.ends[k].0 };
+    let walk = |start: usize, first: usize, used: &mut Vec<bool>| -> (Vec<Corner>, Vec<usize>) {
+        let (mut corners, mut ids, mut at, mut k) = (vec![g.corners[start]], vec![], start, first);
         loop {
             used[k] = true;
             ids.push(k);
             at = other(k, at);
-            corners.push(at);
-            match adj[&at].iter().copied().find(|&e| !used[e]) {
-                Some(e) if adj[&at].len() == 2 => k = e,
+            corners.push(g.corners[at]);
+            match g.at(at).iter().copied().find(|&e| !used[e]) {
+                Some(e) if g.at(at).len() == 2 => k = e,
                 _ => return (corners, ids),
             }
         }
     };
-    let free = |c: &Corner| (adj[c].len() == 1) as u32;
+    let free = |c: &Corner| (g.at(g.corners.binary_search(c).expect("a chain's corner")).len() == 1) as u32;
     let mut out = Vec::new();
-    // Free ends first, then junctions (sorted for a deterministic result).
-    let mut starts: Vec<Corner> = adj.iter().filter(|(_, v)| v.len() != 2).map(|(&c, _)| c).collect();
-    starts.sort_unstable_by_key(|c| (adj[c].len() != 1, *c));
-    for c in starts {
-        for k in adj[&c].clone() {
+    // Free ends first, then junctions, each by corner (a deterministic result).
+    let (ends, junctions): (Vec<usize>, Vec<usize>) =
+        (0..g.corners.len()).filter(|&c| g.at(c).len() != 2).partition(|&c| g.at(c).len() == 1);
+    for c in ends.into_iter().chain(junctions) {
+        for &k in g.at(c) {
             if !used[k] {
                 let (corners, ids) = walk(c, k, &mut used);
                 let free_ends = free(&corners[0]) + corners.last().map_or(0, free);
@@ -423,7 +457,7 @@ fn chain(edges: &[(Corner, Corner)]) -> Vec<Chain> {
     }
     for k in 0..edges.len() {
         if !used[k] {
-            let (mut corners, ids) = walk(edges[k].0, k, &mut used);
+            let (mut corners, ids) = walk(g.ends[k].0, k, &mut used);
             let closed = corners.first() == corners.last();
             if closed {
                 corners.pop();
@@ -490,14 +524,16 @@ fn smooth(points: &mut [Vec2], closed: bool, iterations: u32) {
     if n < 3 {
         return;
     }
+    let mut prev = points.to_vec();
+    let blend = |p: Vec2, a: Vec2, b: Vec2| p * 0.5 + (a + b) * 0.25;
     for _ in 0..iterations {
-        let prev = points.to_vec();
-        for i in 0..n {
-            if !closed && (i == 0 || i == n - 1) {
-                continue;
-            }
-            let (a, b) = (prev[(i + n - 1) % n], prev[(i + 1) % n]);
-            points[i] = prev[i] * 0.5 + (a + b) * 0.25;
+        prev.copy_from_slice(points);
+        for (i, w) in prev.windows(3).enumerate() {
+            points[i + 1] = blend(w[1], w[0], w[2]);
+        }
+        if closed {
+            points[0] = blend(prev[0], prev[n - 1], prev[1]);
+            points[n - 1] = blend(prev[n - 1], prev[n - 2], prev[0]);
         }
     }
 }

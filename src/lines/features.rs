@@ -103,12 +103,15 @@ pub fn extract(gb: &GBuffer, desc: &Descriptor, params: &FeatureParams, lines: &
     found.lines(lines, &|p| depth_at(gb, p))
 }
 
+/// A zero crossing of a field: its side id (see [`Segments`]), position and kind.
+pub(crate) type Crossing = (u32, Vec2, LineKind);
+
 /// The segments of feature lines joined in cells, with their ends' positions, in frame
 /// terms: side ids `2i` (between frame pixel `i` and its right neighbour) and `2i + 1` (its
 /// lower one), and for each segment where a scan of the whole frame finds it.
 #[derive(Debug, Default)]
 pub(crate) struct Segments {
-    pub(crate) at: Vec<(u32, Vec2, LineKind)>,
+    pub(crate) at: Vec<Crossing>,
     pub(crate) list: Vec<(u64, LineKind, u32, u32)>,
 }
 
@@ -122,7 +125,7 @@ impl Segments {
         self.list.sort_unstable_by_key(|s| s.0);
         // A side may hold a crossing of each field, and sides shared by two tiles' cells
         // come twice, alike: crossings are known by side and kind.
-        let key = |c: &(u32, Vec2, LineKind)| (c.0, c.2 as u8);
+        let key = |c: &Crossing| (c.0, c.2 as u8);
         self.at.sort_unstable_by_key(key);
         self.at.dedup_by_key(|c| key(c));
         // Chained by their rank (which keeps the sides' order).
@@ -186,38 +189,32 @@ fn interior_mask(gb: &GBuffer, desc: &Descriptor, margin: f32) -> Vec<bool> {
     use rayon::prelude::*;
     let (w, h) = (gb.width as usize, gb.height as usize);
     let r = margin.max(4.0).round() as usize;
-    let edge: Vec<u32> =
-        (0..w * h).map(|j| (!gb.covered(j) || desc.ws(j) > 0.01 || desc.wc(j) > 0.5) as u32).collect();
-    // Box dilation by running counts (the frame's border counts as an edge too): along each
-    // row, rows in parallel; then down the columns, a row at a time with a count a column.
-    let mut across = vec![0u32; w * h];
-    across.par_chunks_mut(w).zip(edge.par_chunks(w)).for_each(|(out, row)| {
-        let mut count: u32 = row[..r.min(w)].iter().sum();
+    // Box dilation (the frame's border counts as an edge too), rows in parallel: along each
+    // row by a running count, then down the columns as the union of the 2r + 1 rows around.
+    let mut across = vec![0u8; w * h];
+    across.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let edge: Vec<u32> = (y * w..(y + 1) * w)
+            .map(|j| (!gb.covered(j) || desc.ws(j) > 0.01 || desc.wc(j) > 0.5) as u32)
+            .collect();
+        let mut count: u32 = edge[..r.min(w)].iter().sum();
         for k in 0..w {
             if k + r < w {
-                count += row[k + r];
+                count += edge[k + r];
             }
             if k > r {
-                count -= row[k - r - 1];
+                count -= edge[k - r - 1];
             }
-            out[k] = (count > 0 || k < r || k + r >= w) as u32;
+            out[k] = (count > 0 || k < r || k + r >= w) as u8;
         }
     });
-    let mut count = vec![0u32; w];
-    for row in across.chunks(w).take(r.min(h)) {
-        count.iter_mut().zip(row).for_each(|(c, v)| *c += v);
-    }
     let mut interior = vec![false; w * h];
-    for k in 0..h {
-        if k + r < h {
-            count.iter_mut().zip(&across[(k + r) * w..][..w]).for_each(|(c, v)| *c += v);
+    interior.par_chunks_mut(w).enumerate().filter(|(y, _)| *y >= r && y + r < h).for_each(|(y, out)| {
+        let mut near = across[y * w..][..w].to_vec();
+        for row in across[(y - r) * w..(y + r + 1) * w].chunks(w) {
+            near.iter_mut().zip(row).for_each(|(n, e)| *n |= e);
         }
-        if k > r {
-            count.iter_mut().zip(&across[(k - r - 1) * w..][..w]).for_each(|(c, v)| *c -= v);
-        }
-        let border = k < r || k + r >= h;
-        interior[k * w..][..w].iter_mut().zip(&count).for_each(|(o, c)| *o = !border && *c == 0);
-    }
+        out.iter_mut().zip(&near).for_each(|(o, n)| *o = *n == 0);
+    });
     interior
 }
 
@@ -355,7 +352,7 @@ impl Scan {
         }
         // Crossings found, and by side: 1 + their index (0: none), on the right of each
         // pixel (every row of texels) and below it (all but the last).
-        let (mut found, mut found_at): (Vec<(u32, Vec2, LineKind)>, Vec<(usize, bool)>) = (vec![], vec![]);
+        let (mut found, mut found_at): (Vec<Crossing>, Vec<(usize, bool)>) = (vec![], vec![]);
         let (mut right, mut below) = (vec![0u32; rows * cw], vec![0u32; rows * cw]);
         for ry in 0..rows {
             let y = cells.start + ry;
@@ -422,7 +419,7 @@ fn touched(crossings: &[(usize, bool)], (cw, rows): (usize, usize)) -> Vec<usize
 
 /// The crossings (1 + their index in `found`, 0: none) of one cell's sides joined in pairs
 /// of one kind: two join; four (a saddle) join as the two shortest pairs.
-fn cell_pairs(sides: &[u32; 4], found: &[(u32, Vec2, LineKind)]) -> smallvec::SmallVec<[(usize, usize); 2]> {
+fn cell_pairs(sides: &[u32; 4], found: &[Crossing]) -> smallvec::SmallVec<[(usize, usize); 2]> {
     let here: smallvec::SmallVec<[usize; 4]> =
         sides.iter().filter(|&&s| s > 0).map(|&s| s as usize - 1).collect();
     let same = |a: usize, b: usize| found[here[a]].2 == found[here[b]].2;
