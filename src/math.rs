@@ -64,9 +64,8 @@ pub fn cbrt_fast(x: f32) -> f32 {
 pub fn atan2_fast(y: f32, x: f32) -> f32 {
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = (ax.min(ay), ax.max(ay));
-    if hi == 0.0 {
-        return 0.0;
-    }
+    // No early return for the origin (0/0 is replaced at the end): branch-free, a loop of
+    // these vectorizes.
     let a = lo / hi;
     let s = a * a;
     let poly = [
@@ -86,7 +85,11 @@ pub fn atan2_fast(y: f32, x: f32) -> f32 {
     if x < 0.0 {
         r = std::f32::consts::PI - r;
     }
-    r.copysign(y)
+    if hi == 0.0 {
+        0.0
+    } else {
+        r.copysign(y)
+    }
 }
 
 #[cfg(test)]

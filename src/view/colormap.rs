@@ -7,6 +7,8 @@
 //! blue–yellow axis, which deuteranopes and protanopes keep). `warm-cold` is the original
 //! map (linear RGB stops), kept as the default for mean curvature.
 
+use std::sync::OnceLock;
+
 /// What a map is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MapKind {
@@ -158,9 +160,16 @@ pub struct Lut {
     grey: Vec<[f32; 3]>,
     /// `colour` in sRGB8: a pixel at full strength without ink is one copy.
     srgb8: Vec<[u8; 3]>,
+    /// `colour` faded towards `grey` at strengths k / FADE_STEPS, in sRGB8, position by
+    /// position; made on first use.
+    faded8: OnceLock<Vec<[u8; 3]>>,
 }
 
 const LUT_SIZE: usize = 1024;
+
+/// Steps of strength in the faded table ([`Lut::get_srgb8_faded`]): rounding a strength to
+/// the nearest step moves a channel of these maps by under half an 8-bit level (tested).
+const FADE_STEPS: usize = 256;
 
 impl Lut {
     /// The table of `map`.
@@ -174,7 +183,25 @@ impl Lut {
         let grey =
             colour.iter().map(|c| oklab_to_linear_srgb([linear_srgb_to_oklab(*c)[0], 0.0, 0.0])).collect();
         let srgb8 = colour.iter().map(|c| c.map(crate::color::to_srgb8_fast)).collect();
-        Lut { kind: map.kind, colour, grey, srgb8 }
+        Lut { kind: map.kind, colour, grey, srgb8, faded8: OnceLock::new() }
+    }
+
+    /// The table of `map` (one of [`MAPS`]), made once for the process: views made one
+    /// after another (a viewer, a turntable, tiles) share it.
+    pub fn shared(map: &Colormap) -> &'static Lut {
+        static TABLES: [OnceLock<Lut>; MAPS.len()] = [const { OnceLock::new() }; MAPS.len()];
+        // Maps are made only here, in MAPS, and their names differ.
+        let k = MAPS.iter().position(|m| m.name == map.name).expect("every map is one of MAPS");
+        TABLES[k].get_or_init(|| Lut::new(map))
+    }
+
+    /// sRGB8 at `t` faded towards its grey by `1 - strength`, the strength rounded to a
+    /// step of the faded table: [`Lut::get`] encoded, without the encoding's arithmetic.
+    pub fn get_srgb8_faded(&self, t: f32, strength: f32) -> [u8; 3] {
+        let table = self.faded8.get_or_init(|| self.faded_table());
+        // A NaN strength (no value) lands on step 0, as the index does on entry 0.
+        let step = ((strength.clamp(0.0, 1.0) * FADE_STEPS as f32 + 0.5) as usize).min(FADE_STEPS);
+        table[self.index(t) * (FADE_STEPS + 1) + step]
     }
 
     /// sRGB8 at `t`, at full strength: what [`Lut::get`] with strength 1 gives, encoded.
@@ -195,7 +222,25 @@ impl Lut {
 
     /// Linear RGB at `t`, faded towards its grey by `1 - strength`.
     pub fn get(&self, t: f32, strength: f32) -> [f32; 3] {
-        let k = self.index(t);
+        self.faded(self.index(t), strength)
+    }
+
+    /// Every entry faded at every step, encoded: positions in parallel, each one's linear
+    /// colours encoded in one tight loop (which vectorizes).
+    fn faded_table(&self) -> Vec<[u8; 3]> {
+        use rayon::prelude::*;
+        let mut table = vec![[0u8; 3]; LUT_SIZE * (FADE_STEPS + 1)];
+        table.par_chunks_mut(FADE_STEPS + 1).enumerate().for_each(|(k, out)| {
+            let linear: Vec<f32> =
+                (0..=FADE_STEPS).flat_map(|j| self.faded(k, j as f32 / FADE_STEPS as f32)).collect();
+            let encoded: Vec<u8> = linear.iter().map(|&v| crate::color::to_srgb8_fast(v)).collect();
+            out.iter_mut().zip(encoded.chunks_exact(3)).for_each(|(o, e)| o.copy_from_slice(e));
+        });
+        table
+    }
+
+    /// Entry `k` faded towards its grey by `1 - strength`.
+    fn faded(&self, k: usize, strength: f32) -> [f32; 3] {
         if strength == 1.0 {
             return self.colour[k];
         }
@@ -287,6 +332,33 @@ mod tests {
                     assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-3), "{} wraps", m.name);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_faded_table_is_the_encoded_fade_within_one_level() {
+        use crate::color::to_srgb8_fast;
+        for m in &MAPS {
+            let lut = Lut::shared(m);
+            let (mut worst, mut apart) = (0, 0);
+            for k in 0..=500 {
+                let t = match m.kind {
+                    MapKind::Diverging => -1.0 + k as f32 / 250.0,
+                    _ => k as f32 / 500.0,
+                };
+                for j in 0..=300 {
+                    let s = j as f32 / 300.0;
+                    let (got, want) = (lut.get_srgb8_faded(t, s), lut.get(t, s).map(to_srgb8_fast));
+                    let d = got.iter().zip(want).map(|(a, b)| a.abs_diff(b)).max().unwrap_or(0);
+                    worst = worst.max(d);
+                    apart += usize::from(d > 0);
+                }
+            }
+            assert!(worst <= 1, "{}: {worst} levels apart", m.name);
+            // Rounding the strength moves most colours by less than the encoding's rounding.
+            assert!(apart * 4 < 501 * 301, "{}: {apart} colours a level apart", m.name);
+            // At the steps themselves, exact.
+            assert_eq!(lut.get_srgb8_faded(0.3, 0.5), lut.get(0.3, 0.5).map(to_srgb8_fast), "{}", m.name);
         }
     }
 }

@@ -77,11 +77,43 @@ fn surface(desc: &Descriptor, i: usize, style: &CurvatureStyle, lut: &Lut) -> [f
     lut.get(q.position(q.value(desc, i), style.range), q.strength(desc, i, style.range))
 }
 
-/// The map position of pixel `i` where the quantity shows at full strength (all but the
-/// directions, which fade with the curvedness).
-fn full_strength(desc: &Descriptor, i: usize, style: &CurvatureStyle) -> Option<f32> {
+/// The sRGB8 colour of pixel `i` (column `x`) from the tables, for a pixel that neither ink
+/// nor streaks scale: full strength, or (directions, whose positions and strengths the row
+/// has made) faded with the curvedness.
+fn tabled(
+    desc: &Descriptor,
+    (i, x): (usize, usize),
+    style: &CurvatureStyle,
+    lut: &Lut,
+    row: &Row,
+) -> [u8; 3] {
     let q = style.quantity;
-    (!matches!(q, Quantity::None | Quantity::Directions)).then(|| q.position(q.value(desc, i), style.range))
+    match q {
+        Quantity::Directions => lut.get_srgb8_faded(row.t[x], row.strength[x]),
+        _ => lut.get_srgb8(q.position(q.value(desc, i), style.range)),
+    }
+}
+
+/// A row's working space: linear colours to encode and which pixels have one, encoded
+/// colours, and the directions' positions and strengths.
+struct Row {
+    linear: Vec<f32>,
+    encoded: Vec<u8>,
+    pending: Vec<bool>,
+    t: Vec<f32>,
+    strength: Vec<f32>,
+}
+
+impl Row {
+    fn new(w: usize) -> Row {
+        Row {
+            linear: vec![0.0; 3 * w],
+            encoded: vec![0; 3 * w],
+            pending: vec![false; w],
+            t: vec![0.0; w],
+            strength: vec![0.0; w],
+        }
+    }
 }
 
 /// Renders the curvature view. `supersample` is how many pixels of `desc` make one output
@@ -96,16 +128,23 @@ pub fn render(
     use rayon::prelude::*;
     let ink = if style.lines { Some(ink(desc, supersample as i32 / 2)) } else { None };
     let streaks = style.lic.then(|| crate::view::lic::factors(desc, gb, style.range, (supersample, origin)));
-    let lut = Lut::new(&style.colormap());
+    let lut = Lut::shared(&style.colormap());
     let mut img = RgbaImage::new(desc.width, desc.height);
     let row = desc.width as usize * 4;
     let w = desc.width as usize;
     // Per row: the pixels a table gives whole, then the rest's linear colours encoded in one
     // tight loop (which vectorizes, unlike a conversion inside the branches).
     img.par_chunks_mut(row).enumerate().for_each_init(
-        || (vec![0.0f32; 3 * w], vec![0u8; 3 * w], vec![false; w]),
-        |(linear, encoded, pending), (y, pixels)| {
-            pending.fill(false);
+        || Row::new(w),
+        |r, (y, pixels)| {
+            r.pending.fill(false);
+            if style.quantity == Quantity::Directions {
+                crate::view::quantity::directions_row(
+                    &desc.curv[y * w..(y + 1) * w],
+                    style.range,
+                    (&mut r.t, &mut r.strength),
+                );
+            }
             for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
                 let i = y * w + x;
                 // Ink and streaks scale the colour: such a pixel takes the exact path below.
@@ -114,25 +153,25 @@ pub fn render(
                     style.background.rgba()
                 } else if style.quantity == Quantity::None && !scaled {
                     [255; 4] // paper white
-                } else if let (false, Some(t)) = (scaled, full_strength(desc, i, style)) {
-                    let [r, g, b] = lut.get_srgb8(t);
-                    [r, g, b, 255]
+                } else if !scaled {
+                    let [red, green, blue] = tabled(desc, (i, x), style, lut, r);
+                    [red, green, blue, 255]
                 } else {
                     let fade = 1.0 - ink.as_ref().map_or(0.0, |ink| ink[i]);
                     let streak = streaks.as_ref().map_or(1.0, |s| s[i]);
-                    let c = surface(desc, i, style, &lut).map(|v| (v * streak).min(1.0) * fade);
-                    linear[3 * x..3 * x + 3].copy_from_slice(&c);
-                    pending[x] = true;
+                    let c = surface(desc, i, style, lut).map(|v| (v * streak).min(1.0) * fade);
+                    r.linear[3 * x..3 * x + 3].copy_from_slice(&c);
+                    r.pending[x] = true;
                     continue;
                 };
                 px.copy_from_slice(&rgba);
             }
-            if !pending.contains(&true) {
+            if !r.pending.contains(&true) {
                 return;
             }
-            encoded.iter_mut().zip(linear.iter()).for_each(|(e, v)| *e = to_srgb8_fast(*v));
-            for (x, px) in pixels.chunks_exact_mut(4).enumerate().filter(|(x, _)| pending[*x]) {
-                px[..3].copy_from_slice(&encoded[3 * x..3 * x + 3]);
+            r.encoded.iter_mut().zip(r.linear.iter()).for_each(|(e, v)| *e = to_srgb8_fast(*v));
+            for (x, px) in pixels.chunks_exact_mut(4).enumerate().filter(|(x, _)| r.pending[*x]) {
+                px[..3].copy_from_slice(&r.encoded[3 * x..3 * x + 3]);
                 px[3] = 255;
             }
         },

@@ -135,6 +135,7 @@ pub fn shape_index(ku: f32, kv: f32) -> f32 {
 
 /// tanh by its (7, 6) Padé approximant, within 1e-4 of it (a tenth of a colour table's
 /// step; libm's tanh was a third of a curvature view's time); ±1 beyond |x| = 4.97.
+#[inline(always)]
 pub fn tanh(x: f32) -> f32 {
     let x = x.clamp(-4.97, 4.97);
     let x2 = x * x;
@@ -144,15 +145,32 @@ pub fn tanh(x: f32) -> f32 {
 }
 
 /// Curvedness √((κu² + κv²) / 2).
+#[inline(always)]
 pub fn curvedness(ku: f32, kv: f32) -> f32 {
     (0.5 * (ku * ku + kv * kv)).sqrt()
+}
+
+/// The directions view's map positions ([`Quantity::position`] of the value) and strengths
+/// ([`Quantity::strength`]) of a row of the descriptor's `curv`, in one tight loop: the
+/// same arithmetic, vectorized.
+pub fn directions_row(curv: &[[f32; 4]], range: f32, (t, s): (&mut [f32], &mut [f32])) {
+    for ((c, t), s) in curv.iter().zip(t).zip(s) {
+        *t = angle_degrees(c[2], c[3]) / 180.0;
+        *s = tanh(curvedness(c[0], c[1]) / range);
+    }
 }
 
 /// The angle of u from the picture's x axis, counter-clockwise on screen, in [0°, 180°).
 fn direction_degrees(desc: &Descriptor, i: usize) -> f32 {
     let u = desc.u(i);
+    angle_degrees(u.x, u.y)
+}
+
+/// The angle of the axis through (x, y) (view space, y up), in [0°, 180°).
+#[inline(always)]
+fn angle_degrees(x: f32, y: f32) -> f32 {
     // Folded by hand: `rem_euclid` is a libm fmodf call, the view's largest cost here.
-    let a = crate::math::atan2_fast(u.y, u.x).to_degrees();
+    let a = crate::math::atan2_fast(y, x).to_degrees();
     let a = if a < 0.0 { a + 180.0 } else { a };
     if a >= 180.0 {
         a - 180.0
