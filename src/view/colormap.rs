@@ -198,10 +198,27 @@ impl Lut {
     /// sRGB8 at `t` faded towards its grey by `1 - strength`, the strength rounded to a
     /// step of the faded table: [`Lut::get`] encoded, without the encoding's arithmetic.
     pub fn get_srgb8_faded(&self, t: f32, strength: f32) -> [u8; 3] {
-        let table = self.faded8.get_or_init(|| self.faded_table());
+        self.faded_srgb8()[self.faded_cell(t, strength)]
+    }
+
+    /// The faded table in sRGB8, made on first use: [`Lut::faded_cells`] index it.
+    pub fn faded_srgb8(&self) -> &[[u8; 3]] {
+        self.faded8.get_or_init(|| self.faded_table())
+    }
+
+    /// The faded table's cells for positions `t` and strengths `s`, a row at a time: a loop
+    /// without table reads, which vectorizes (the reads then come one per pixel).
+    pub fn faded_cells(&self, t: &[f32], s: &[f32], cells: &mut [u32]) {
+        for ((c, &t), &s) in cells.iter_mut().zip(t).zip(s) {
+            *c = self.faded_cell(t, s) as u32;
+        }
+    }
+
+    #[inline(always)]
+    fn faded_cell(&self, t: f32, strength: f32) -> usize {
         // A NaN strength (no value) lands on step 0, as the index does on entry 0.
         let step = ((strength.clamp(0.0, 1.0) * FADE_STEPS as f32 + 0.5) as usize).min(FADE_STEPS);
-        table[self.index(t) * (FADE_STEPS + 1) + step]
+        self.index(t) * (FADE_STEPS + 1) + step
     }
 
     /// sRGB8 at `t`, at full strength: what [`Lut::get`] with strength 1 gives, encoded.
@@ -209,6 +226,7 @@ impl Lut {
         self.srgb8[self.index(t)]
     }
 
+    #[inline(always)]
     fn index(&self, t: f32) -> usize {
         let u = match self.kind {
             MapKind::Diverging => (t.clamp(-1.0, 1.0) + 1.0) * 0.5,

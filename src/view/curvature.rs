@@ -89,19 +89,20 @@ fn tabled(
 ) -> [u8; 3] {
     let q = style.quantity;
     match q {
-        Quantity::Directions => lut.get_srgb8_faded(row.t[x], row.strength[x]),
+        Quantity::Directions => lut.faded_srgb8()[row.cells[x] as usize],
         _ => lut.get_srgb8(q.position(q.value(desc, i), style.range)),
     }
 }
 
 /// A row's working space: linear colours to encode and which pixels have one, encoded
-/// colours, and the directions' positions and strengths.
+/// colours, and the directions' positions, strengths and cells of the faded table.
 struct Row {
     linear: Vec<f32>,
     encoded: Vec<u8>,
     pending: Vec<bool>,
     t: Vec<f32>,
     strength: Vec<f32>,
+    cells: Vec<u32>,
 }
 
 impl Row {
@@ -112,6 +113,7 @@ impl Row {
             pending: vec![false; w],
             t: vec![0.0; w],
             strength: vec![0.0; w],
+            cells: vec![0; w],
         }
     }
 }
@@ -144,6 +146,7 @@ pub fn render(
                     style.range,
                     (&mut r.t, &mut r.strength),
                 );
+                lut.faded_cells(&r.t, &r.strength, &mut r.cells);
             }
             for (x, px) in pixels.chunks_exact_mut(4).enumerate() {
                 let i = y * w + x;

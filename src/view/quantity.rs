@@ -128,9 +128,10 @@ pub fn shape_index(ku: f32, kv: f32) -> f32 {
     if curvedness(ku, kv) < FLAT {
         return 0.0;
     }
-    // atan2 keeps the umbilic (κu = κv) finite: ±1.
+    // atan2 keeps the umbilic (κu = κv) finite: ±1. The fast one is within 2e-6 of it.
     std::f32::consts::FRAC_2_PI
-        * (ku + kv).atan2(ku - kv).clamp(-std::f32::consts::FRAC_PI_2, std::f32::consts::FRAC_PI_2)
+        * crate::math::atan2_fast(ku + kv, ku - kv)
+            .clamp(-std::f32::consts::FRAC_PI_2, std::f32::consts::FRAC_PI_2)
 }
 
 /// tanh by its (7, 6) Padé approximant, within 1e-4 of it (a tenth of a colour table's
