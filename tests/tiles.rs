@@ -297,3 +297,37 @@ fn the_raw_channels_of_a_tiled_view_are_the_frames() {
             .contains("tmp")));
     }
 }
+
+#[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]
+#[test]
+fn a_renders_exr_written_a_row_of_tiles_at_a_time_is_the_frames_radiance() {
+    let fandisk = Input::Mesh(common::data("fandisk.obj"));
+    let mut s = preset("occlusion", Verb::Render);
+    s.occlusion.samples = 4;
+    for e in common::engines() {
+        let view = s.view(&fandisk, None, None).unwrap();
+        let extras = Extras { radiance: true, ..Default::default() };
+        let frame = pipeline::frame(e, Verb::Render, &s, &view, extras).unwrap();
+        let (rgba, ao) = (frame.radiance.expect("asked for"), frame.occlusion.expect("occlusion is on"));
+        assert!(rgba.iter().filter(|p| p[3] > 0.0).count() > 300 * 200 / 10, "fandisk is there");
+        let dir = tempfile::tempdir().unwrap();
+        for tile in [None, Some(64)] {
+            let mut s = s.clone();
+            s.image.tile = tile;
+            let exr = dir.path().join(format!("{tile:?}.exr"));
+            pipeline::write(e, Verb::Render, &s, s.view(&fandisk, None, None).unwrap(), &exr, None).unwrap();
+            let (channels, size) = common::read_exr(&exr);
+            assert_eq!(size, (300, 200));
+            for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+                let want: Vec<f32> = rgba.iter().map(|p| p[c]).collect();
+                assert!(channels[*name] == want, "{} tiles {tile:?}: channel {name}", common::name(e));
+            }
+            assert!(channels["ao"] == ao, "{} tiles {tile:?}: the occlusion", common::name(e));
+        }
+        let names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|f| f.unwrap().file_name().to_string_lossy().into())
+            .collect();
+        assert!(names.iter().all(|n| n.ends_with(".exr") && !n.contains("tmp")), "{names:?}");
+    }
+}

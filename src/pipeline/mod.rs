@@ -31,9 +31,9 @@ use std::sync::Arc;
 /// is written: the G-buffer (32) and descriptor (40) at the output size, their twelve float
 /// channels (48) and the encoded file (48 at most).
 const RAW_BYTES_PER_PIXEL: u64 = 168;
-/// The same for a render's linear radiance: the RGBA floats, their channels and the file,
-/// and an occlusion channel.
-const RADIANCE_BYTES_PER_PIXEL: u64 = 60;
+/// The same for a render's linear radiance held whole (a frame in memory): the RGBA floats
+/// and an occlusion channel. (An EXR is written a row of tiles at a time.)
+const RADIANCE_BYTES_PER_PIXEL: u64 = 20;
 
 /// The built-in default model: the Stanford bunny (public domain, assets/LICENSES.md).
 pub const DEFAULT_MODEL: &str = include_str!("../../assets/bunny.obj");
@@ -1028,6 +1028,60 @@ impl Occluded {
 /// shading pass each.
 pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<Frame> {
     let v = &job.view.sized()?;
+    let (w, h) = v.size;
+    if extras.radiance {
+        crate::files::check_budget(
+            v.size,
+            w as u64 * h as u64 * RADIANCE_BYTES_PER_PIXEL,
+            "the linear radiance",
+        )?;
+    }
+    let n = if extras.radiance { (w * h) as usize } else { 0 };
+    let occluded = job.occlusion.mode != Occlusion::Off;
+    let (mut radiance, mut occlusion) =
+        (Vec::with_capacity(n), Vec::with_capacity(if occluded { n } else { 0 }));
+    let mut frame = render_in_rows(engine, job, extras, |rows| {
+        radiance.extend(rows.rgba);
+        occlusion.extend(rows.occlusion.into_iter().flatten());
+        Ok(())
+    })?;
+    if extras.radiance {
+        frame.occlusion = occluded.then_some(occlusion);
+        frame.radiance = Some(radiance);
+    }
+    Ok(frame)
+}
+
+/// A row of tiles' linear radiance at the output size, rows downwards, the whole width.
+pub struct RadianceRows {
+    /// RGBA, premultiplied by coverage.
+    pub rgba: Vec<[f32; 4]>,
+    /// Ambient occlusion, premultiplied by coverage like the radiance (occlusion on).
+    pub occlusion: Option<Vec<f32>>,
+}
+
+impl RadianceRows {
+    /// The rows as EXR channels: R, G, B, A, then the occlusion if any.
+    fn channels(self) -> Vec<Vec<f32>> {
+        let rgba = (0..4).map(|c| self.rgba.iter().map(|p| p[c]).collect());
+        rgba.chain(self.occlusion).collect()
+    }
+
+    fn new(w: u32, h: u32, occluded: bool) -> RadianceRows {
+        let n = (w * h) as usize;
+        RadianceRows { rgba: vec![[0.0; 4]; n], occlusion: occluded.then(|| vec![0.0; n]) }
+    }
+}
+
+/// [`render_frame`] without the radiance held: with [`Extras::radiance`], each row of tiles'
+/// radiance goes to `rows` as it is finished, top to bottom.
+fn render_in_rows(
+    engine: &Engine,
+    job: &RenderJob,
+    extras: Extras,
+    mut rows: impl FnMut(RadianceRows) -> Result<()>,
+) -> Result<Frame> {
+    let v = &job.view.sized()?;
     job.check()?;
     v.check_params(engine)?;
     let prepared_env = job.environment(engine)?;
@@ -1038,16 +1092,8 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let (w, h) = v.size;
     let mut picture = RgbaImage::new(w, h);
     let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
-    if extras.radiance {
-        crate::files::check_budget(
-            v.size,
-            w as u64 * h as u64 * RADIANCE_BYTES_PER_PIXEL,
-            "the linear radiance",
-        )?;
-    }
-    let mut radiance = extras.radiance.then(|| vec![[0.0f32; 4]; (w * h) as usize]);
     let occluded = job.occlusion.mode != Occlusion::Off;
-    let mut ao_picture = (extras.radiance && occluded).then(|| vec![0.0f32; (w * h) as usize]);
+    let mut band: Option<RadianceRows> = None;
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
         let ao = t.time("occlusion", || job.occlusion(engine, &subject, a, (k, job.alpha)))?;
         let shade = |alpha: f32, gamma: f32, ao: Option<&Occluded>| -> Result<Vec<[f32; 4]>> {
@@ -1070,14 +1116,20 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
         };
         let values = t.time("shading", || shade(job.alpha, job.gamma, ao.as_ref()))?;
         tiled::paste_picture(&mut picture, &tile.core, &t.time("stylize", || finish(&values))?);
-        let window = a.window.scaled_down(k);
-        if let Some(r) = &mut radiance {
+        if extras.radiance {
+            // Tiles come a row at a time, left to right: a row starts at x = 0.
+            let (window, at) = (a.window.scaled_down(k), Rect { y: 0, ..tile.core });
+            let b = band.get_or_insert_with(|| RadianceRows::new(w, tile.core.h, occluded));
             let part = window.crop(&shaded::downsample_radiance(&values, &a.gb, k), &tile.core);
-            crate::tiles::paste(r, w, &tile.core, &part);
-        }
-        if let (Some(out), Some(ao)) = (&mut ao_picture, &ao) {
-            let part = window.crop(&shaded::downsample_covered(&ao.values(engine)?, &a.gb, k), &tile.core);
-            crate::tiles::paste(out, w, &tile.core, &part);
+            crate::tiles::paste(&mut b.rgba, w, &at, &part);
+            if let (Some(out), Some(ao)) = (&mut b.occlusion, &ao) {
+                let part =
+                    window.crop(&shaded::downsample_covered(&ao.values(engine)?, &a.gb, k), &tile.core);
+                crate::tiles::paste(out, w, &at, &part);
+            }
+            if tile.core.x + tile.core.w == w {
+                rows(band.take().expect("made above"))?;
+            }
         }
         if let Some(u) = &mut unwarped {
             // Warped occlusion at α = 0 is plain occlusion.
@@ -1092,8 +1144,6 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     })?;
     let mut frame = Frame::new(crate::Verb::Render, picture, lines);
     frame.unwarped = unwarped;
-    frame.radiance = radiance;
-    frame.occlusion = ao_picture;
     frame.warnings = prepared_env.warnings.clone();
     frame.timings = timings;
     Ok(frame)
@@ -1163,24 +1213,55 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
         ));
     }
     let extras = Extras { lines: v.wants_lines(output), radiance: exr, ..Default::default() };
+    if exr {
+        return render_exr(engine, job, extras, output);
+    }
     let mut frame = render_frame(engine, job, extras)?;
-    let files = match &frame.radiance {
-        Some(rgba) if exr => {
-            let (w, h) = v.size;
-            let mut channels: Vec<(&str, Vec<f32>)> = ["R", "G", "B", "A"]
-                .iter()
-                .enumerate()
-                .map(|(c, name)| (*name, rgba.iter().map(|p| p[c]).collect::<Vec<f32>>()))
-                .collect();
-            channels.extend(frame.occlusion.take().map(|ao| ("ao", ao)));
-            vec![(output, export::encode_exr(output, w, h, channels)?.into())]
-        }
-        _ if job.compare => vec![(output, FileData::Png(frame.finished(v)))],
+    let files = match job.compare {
+        true => vec![(output, FileData::Png(frame.finished(v)))],
         // The picture moves on (at print sizes it is gigabytes).
-        _ => v.picture_files(output, std::mem::take(&mut frame.picture), &frame.lines, &frame.decor)?,
+        false => v.picture_files(output, std::mem::take(&mut frame.picture), &frame.lines, &frame.decor)?,
     };
     export::write_files(&files)?;
     Ok(frame.warnings)
+}
+
+/// [`render`] into an EXR of the linear radiance (and occlusion), written a row of tiles at
+/// a time as they are shaded: a writer thread takes the rows, so only a row is held.
+fn render_exr(engine: &Engine, job: &RenderJob, extras: Extras, output: &Path) -> Result<Vec<String>> {
+    let occluded = job.occlusion.mode != Occlusion::Off;
+    let names: &[&str] = if occluded { &["R", "G", "B", "A", "ao"] } else { &["R", "G", "B", "A"] };
+    let size = job.view.sized()?.size;
+    // One row waits while the writer compresses the one before.
+    let (send, take) = std::sync::mpsc::sync_channel::<RadianceRows>(1);
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || {
+            export::TempFile::write(output, |out| {
+                // A closed channel (the render failed) ends the rows early: the file is refused.
+                export::write_exr_bands(out, output, size, names, || {
+                    Ok(take.recv().map(RadianceRows::channels).unwrap_or_default())
+                })
+            })
+        });
+        let mut stopped = false;
+        let frame = render_in_rows(engine, job, extras, |rows| {
+            stopped |= send.send(rows).is_err();
+            if stopped {
+                return Err(Error::input(output, "the EXR writer stopped"));
+            }
+            Ok(())
+        });
+        drop(send);
+        let written = writer.join().unwrap_or_else(|_| Err(Error::input(output, "the EXR writer failed")));
+        // A writer that stopped says why; else the render's error says what the rows lack.
+        let (frame, written) = match (frame, written) {
+            (Err(_), Err(e)) if stopped => return Err(e),
+            pair => pair,
+        };
+        let (frame, written) = (frame?, written?);
+        export::write_files(&[(output, FileData::Written(written))])?;
+        Ok(frame.warnings)
+    })
 }
 
 /// Winnemöller quantization of an sRGB picture, where `device` says (on a software
