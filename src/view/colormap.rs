@@ -217,7 +217,8 @@ impl Lut {
     #[inline(always)]
     fn faded_cell(&self, t: f32, strength: f32) -> usize {
         // A NaN strength (no value) lands on step 0, as the index does on entry 0.
-        let step = ((strength.clamp(0.0, 1.0) * FADE_STEPS as f32 + 0.5) as usize).min(FADE_STEPS);
+        let step =
+            ((strength.clamp(0.0, 1.0) * FADE_STEPS as f32 + 0.5) as i32).min(FADE_STEPS as i32) as usize;
         self.index(t) * (FADE_STEPS + 1) + step
     }
 
@@ -235,7 +236,8 @@ impl Lut {
         };
         // NaN (no value) lands on the first entry rather than out of bounds; u ≥ 0, so
         // adding a half rounds (`round` is a libm call here, a third of the view's time).
-        ((u * (LUT_SIZE - 1) as f32 + 0.5) as usize).min(LUT_SIZE - 1)
+        // Through i32, which a loop of these vectorizes (a conversion to usize does not).
+        ((u * (LUT_SIZE - 1) as f32 + 0.5) as i32).min(LUT_SIZE as i32 - 1) as usize
     }
 
     /// Linear RGB at `t`, faded towards its grey by `1 - strength`.
