@@ -304,8 +304,8 @@ impl Pixels {
             NormalEncoding::Auto => guess_encoding(&raw, is_float),
             e => e,
         };
-        let mut decoded: Vec<Vec3> =
-            raw.par_iter().map(|p| decode(Vec3::new(p[0], p[1], p[2]), encoding)).collect();
+        // Each pixel decoded where it is read, not into an image of its own (805 MB at 8192²).
+        let decoded = |i: usize| decode(Vec3::new(raw[i][0], raw[i][1], raw[i][2]), encoding);
         let (mask, mask_source) = match mask {
             Some(m) => (m, "the mask image"),
             None => auto_mask(&raw, &decoded, has_alpha, width, height),
@@ -314,16 +314,13 @@ impl Pixels {
             GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
             g => g,
         };
-        if green == GreenAxis::Down {
-            decoded.par_iter_mut().for_each(|n| n.y = -n.y);
-        }
-        let normals = decoded
-            .par_iter()
-            .enumerate()
-            .map(|(i, n)| {
+        let flip = if green == GreenAxis::Down { Vec3::new(1.0, -1.0, 1.0) } else { Vec3::ONE };
+        let normals = (0..raw.len())
+            .into_par_iter()
+            .map(|i| {
                 let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
                 // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
-                on.then(|| n.try_normalize()).flatten()
+                on.then(|| (decoded(i) * flip).try_normalize()).flatten()
             })
             .collect::<Vec<_>>();
         if normals.iter().all(Option::is_none) {
@@ -379,29 +376,13 @@ fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
 /// `GreenAxis::Auto` made concrete: compares the curl of the depth gradient read with green
 /// up against green down. The gradient is box-filtered first (radius [`CURL_BLUR`]) so that
 /// pixel noise of lossy maps, which adds to both readings alike, does not drown the shape.
-fn guess_green(normals: &[Vec3], mask: &[bool], w: usize) -> GreenAxis {
-    let h = normals.len() / w;
-    let g: Vec<Vec2> = normals
-        .par_iter()
-        .zip(mask)
-        .map(|(n, &m)| if m { -n.truncate() / n.z.max(0.2) } else { Vec2::ZERO })
-        .collect();
-    let g = box_blur(&box_blur(&g, w, h, 1), w, h, w);
-    let r = CURL_BLUR;
-    let inside = |i: usize| {
-        let (x, y) = (i % w, i / w);
-        x > r && y > r && x + r + 1 < w && y + r + 1 < h && mask[i]
-    };
-    let (up, down) = (0..normals.len())
-        .into_par_iter()
-        .filter(|&i| inside(i) && [i - 1, i + 1, i - w, i + w].iter().all(|&j| mask[j]))
-        .map(|i| {
-            // View y points up the picture, against the rows.
-            let dgx_dy = (g[i - w].x - g[i + w].x) * 0.5;
-            let dgy_dx = (g[i + 1].y - g[i - 1].y) * 0.5;
-            (((dgx_dy - dgy_dx) as f64).powi(2), ((dgx_dy + dgy_dx) as f64).powi(2))
-        })
-        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+/// Bands of [`CURL_BAND`] rows at a time: an 8192² image's gradients would take 1.6 GB whole.
+fn guess_green(normals: &(impl Fn(usize) -> Vec3 + Sync), mask: &[bool], w: usize) -> GreenAxis {
+    let h = mask.len() / w;
+    let (up, down) = (0..h)
+        .step_by(CURL_BAND)
+        .map(|y| curl_sums(normals, mask, (w, h), y..(y + CURL_BAND).min(h)))
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
     if down < CURL_RATIO * up {
         log::warn!(
             "the green channel points down (DirectX convention): pass --green up to read it the other way"
@@ -412,22 +393,72 @@ fn guess_green(normals: &[Vec3], mask: &[bool], w: usize) -> GreenAxis {
     }
 }
 
+/// The squared curl of the blurred gradient read green up and green down, summed over the
+/// pixels of `rows` that are surface with their four neighbours, away from the edges.
+fn curl_sums(
+    normals: &(impl Fn(usize) -> Vec3 + Sync),
+    mask: &[bool],
+    (w, h): (usize, usize),
+    rows: std::ops::Range<usize>,
+) -> (f64, f64) {
+    let r = CURL_BLUR;
+    // The curl reads blurred rows one beyond the band, whose column blur reads r beyond.
+    let (lo, hi) = (rows.start.saturating_sub(r + 1), (rows.end + r + 1).min(h));
+    let g: Vec<Vec2> = (lo * w..hi * w)
+        .into_par_iter()
+        .map(|i| match mask[i] {
+            true => {
+                let n = normals(i);
+                -n.truncate() / n.z.max(0.2)
+            }
+            false => Vec2::ZERO,
+        })
+        .collect();
+    let g = box_blur_rows(&g, w);
+    // Down the columns, clamped at the image's edges (not the band's).
+    let first = rows.start.saturating_sub(1);
+    let blurred: Vec<Vec2> = (first * w..(rows.end + 1).min(h) * w)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            let taps = (-(r as isize)..=r as isize).map(|d| (y + d).clamp(0, h as isize - 1) as usize - lo);
+            taps.map(|row| g[row * w + x as usize]).sum::<Vec2>() / (2 * r + 1) as f32
+        })
+        .collect();
+    let g = |i: usize| blurred[i - first * w];
+    let inside = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        x > r && y > r && x + r + 1 < w && y + r + 1 < h && mask[i]
+    };
+    (rows.start * w..rows.end * w)
+        .into_par_iter()
+        .filter(|&i| inside(i) && [i - 1, i + 1, i - w, i + w].iter().all(|&j| mask[j]))
+        .map(|i| {
+            // View y points up the picture, against the rows.
+            let dgx_dy = (g(i - w).x - g(i + w).x) * 0.5;
+            let dgy_dx = (g(i + 1).y - g(i - 1).y) * 0.5;
+            (((dgx_dy - dgy_dx) as f64).powi(2), ((dgx_dy + dgy_dx) as f64).powi(2))
+        })
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
 /// Radius in pixels of the box filter before the curl test.
 const CURL_BLUR: usize = 2;
+/// Rows of the curl test at a time.
+const CURL_BAND: usize = 256;
 /// How much smaller the green-down curl must be to choose it.
 const CURL_RATIO: f64 = 0.5;
 
-/// A box filter of radius [`CURL_BLUR`] along rows (`step` 1) or columns (`step` w).
-fn box_blur(v: &[Vec2], w: usize, h: usize, step: usize) -> Vec<Vec2> {
+/// A box filter of radius [`CURL_BLUR`] along the rows of `v`, `w` wide.
+fn box_blur_rows(v: &[Vec2], w: usize) -> Vec<Vec2> {
     let r = CURL_BLUR as isize;
     (0..v.len())
         .into_par_iter()
         .map(|i| {
-            let (x, y) = ((i % w) as isize, (i / w) as isize);
-            let (pos, len) = if step == 1 { (x, w as isize) } else { (y, h as isize) };
+            let x = (i % w) as isize;
             let sum: Vec2 = (-r..=r)
-                .map(|d| (pos + d).clamp(0, len - 1) - pos)
-                .map(|d| v[(i as isize + d * step as isize) as usize])
+                .map(|d| (x + d).clamp(0, w as isize - 1) - x)
+                .map(|d| v[(i as isize + d) as usize])
                 .sum();
             sum / (2 * r + 1) as f32
         })
@@ -437,7 +468,7 @@ fn box_blur(v: &[Vec2], w: usize, h: usize, step: usize) -> Vec<Vec2> {
 /// The mask when no mask image is given (the module's list, steps 2 to 5).
 fn auto_mask(
     raw: &[[f32; 4]],
-    decoded: &[Vec3],
+    decoded: &(impl Fn(usize) -> Vec3 + Sync),
     has_alpha: bool,
     w: u32,
     h: u32,
@@ -446,9 +477,9 @@ fn auto_mask(
         return (raw.iter().map(|p| p[3] >= 0.5).collect(), "the alpha channel");
     }
     // A unit normal's encoding is never black, nor the zero vector.
-    let is_normal = |n: &Vec3| (0.5..=1.5).contains(&n.length());
-    if decoded.iter().any(|n| !is_normal(n)) {
-        return (decoded.iter().map(is_normal).collect(), "the pixels without a normal");
+    let is_normal = |i: usize| (0.5..=1.5).contains(&decoded(i).length());
+    if (0..raw.len()).into_par_iter().any(|i| !is_normal(i)) {
+        return ((0..raw.len()).into_par_iter().map(is_normal).collect(), "the pixels without a normal");
     }
     if let Some(bg) = flat_background(raw, decoded, w, h) {
         return (bg.iter().map(|b| !b).collect(), "the flat background around the corners");
@@ -461,7 +492,12 @@ fn auto_mask(
 /// the region's outline is an object's outline: the normals just inside it graze the view
 /// (a quarter of them with nz below 0.5). A flat plate with bumps, whose flat part also holds one colour,
 /// meets its bumps at gentle slopes and keeps its flat part as surface.
-fn flat_background(raw: &[[f32; 4]], decoded: &[Vec3], w: u32, h: u32) -> Option<Vec<bool>> {
+fn flat_background(
+    raw: &[[f32; 4]],
+    decoded: &(impl Fn(usize) -> Vec3 + Sync),
+    w: u32,
+    h: u32,
+) -> Option<Vec<bool>> {
     let (w, h) = (w as usize, h as usize);
     let corners = [0, w - 1, (h - 1) * w, h * w - 1];
     // The same colour within about one 8-bit step, not merely a similar normal.
@@ -469,10 +505,10 @@ fn flat_background(raw: &[[f32; 4]], decoded: &[Vec3], w: u32, h: u32) -> Option
     if !corners.iter().all(|&i| (0..3).all(|c| (raw[i][c] - key[c]).abs() < 1e-3)) {
         return None;
     }
-    let flat = decoded[0].try_normalize()?;
+    let flat = decoded(0).try_normalize()?;
     let cos_max = BACKGROUND_ANGLE.to_radians().cos();
     // Lossy codecs ring next to the outline, so growth allows a little deviation.
-    let same = |j: usize| decoded[j].normalize_or_zero().dot(flat) >= cos_max;
+    let same = |j: usize| decoded(j).normalize_or_zero().dot(flat) >= cos_max;
     let neighbours = |i: usize| {
         let (x, y) = (i % w, i / w);
         [
@@ -500,13 +536,13 @@ fn flat_background(raw: &[[f32; 4]], decoded: &[Vec3], w: u32, h: u32) -> Option
     for _ in 0..3 {
         let grow: Vec<usize> = (0..raw.len())
             .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
-            .filter(|&i| decoded[i].normalize_or_zero().dot(flat) >= loose)
+            .filter(|&i| decoded(i).normalize_or_zero().dot(flat) >= loose)
             .collect();
         grow.iter().for_each(|&i| bg[i] = true);
     }
     let mut rim: Vec<f32> = (0..raw.len())
         .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
-        .map(|i| decoded[i].normalize_or_zero().dot(flat))
+        .map(|i| decoded(i).normalize_or_zero().dot(flat))
         .collect();
     if rim.is_empty() {
         return None;
