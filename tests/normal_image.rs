@@ -57,7 +57,7 @@ fn sphere_capture(green: GreenAxis) -> NormalImage {
 
 /// The capture's sphere: centre and radius in pixels (row-down), from the mask's area.
 fn disc(img: &NormalImage) -> (Vec2, f32) {
-    let area = img.normals.iter().filter(|n| n.is_some()).count() as f32;
+    let area = img.normals().filter(|n| n.is_some()).count() as f32;
     (Vec2::new(img.width as f32, img.height as f32) * 0.5, (area / std::f32::consts::PI).sqrt())
 }
 
@@ -77,7 +77,7 @@ fn the_sphere_capture_is_decoded_and_masked() {
     assert!((250.0..=257.0).contains(&r), "disc radius {r}");
     // Decoded normals match the sphere's own: n = (p − c) / r, z towards the viewer.
     let mut worst: f32 = 0.0;
-    for (i, n) in img.normals.iter().enumerate() {
+    for (i, n) in img.normals().enumerate() {
         let p = Vec2::new((i as u32 % img.width) as f32 + 0.5, (i as u32 / img.width) as f32 + 0.5) - c;
         let rho = p.length() / r;
         match n {
@@ -173,9 +173,10 @@ fn the_sphere_capture_has_one_circular_silhouette() {
 fn green_down_flips_the_y_derivative_terms() {
     let up = sphere_capture(GreenAxis::Up);
     let down = sphere_capture(GreenAxis::Down);
-    for (a, b) in up.normals.iter().zip(&down.normals) {
+    // Within the stored normals' step (32 bits a normal: 1e-4 rad).
+    for (a, b) in up.normals().zip(down.normals()) {
         if let (Some(a), Some(b)) = (a, b) {
-            assert_eq!(*b, Vec3::new(a.x, -a.y, a.z));
+            assert!(angle(b, Vec3::new(a.x, -a.y, a.z)) < 1e-4, "{a} {b}");
         }
     }
     // ∂g_y/∂y changes sign, ∂g_x/∂x does not: the convex sphere reads as a saddle, concave
@@ -204,12 +205,17 @@ fn sphere_normals(n: u32, r: f32) -> Vec<Option<Vec3>> {
         .collect()
 }
 
+/// The angle between unit vectors, from their chord: f32's `acos` of the dot product is off
+/// by 3e-4 rad near zero, more than the stored normals' own error.
+fn angle(a: Vec3, b: Vec3) -> f32 {
+    2.0 * ((a - b).length() / 2.0).min(1.0).asin()
+}
+
 fn max_angle(got: &NormalImage, want: &[Option<Vec3>]) -> f32 {
-    got.normals
-        .iter()
+    got.normals()
         .zip(want)
         .map(|(g, w)| match (g, w) {
-            (Some(g), Some(w)) => g.angle_between(*w).to_degrees(),
+            (Some(g), Some(w)) => angle(g, *w).to_degrees(),
             (None, None) => 0.0,
             _ => 180.0,
         })
@@ -253,7 +259,7 @@ fn png_encodings_and_mask_sources() {
         .save(&mask)
         .unwrap();
     let img = NormalImage::load(&NormalImageSpec { mask: Some(mask), ..spec(png8) }).unwrap();
-    assert!(img.normals.iter().enumerate().all(|(i, v)| v.is_none() || (i as u32 % n) < n / 2));
+    assert!(img.normals().enumerate().all(|(i, v)| v.is_none() || (i as u32 % n) < n / 2));
 }
 
 #[test]
@@ -277,8 +283,8 @@ fn signed_float_normals_are_detected() {
 fn a_lossy_webp_tangent_map_is_all_surface_with_unit_normals() {
     let img = NormalImage::load(&spec(data("tile_0000.webp"))).unwrap();
     assert_eq!((img.width, img.height), (512, 512));
-    assert!(img.normals.iter().all(|n| n.is_some_and(|n| (n.length() - 1.0).abs() < 1e-5)));
-    let mean_z = img.normals.iter().flatten().map(|n| n.z).sum::<f32>() / img.normals.len() as f32;
+    assert!(img.normals().all(|n| n.is_some_and(|n| (n.length() - 1.0).abs() < 1e-5)));
+    let mean_z = img.normals().flatten().map(|n| n.z).sum::<f32>() / img.normals().len() as f32;
     assert!(mean_z > 0.8, "a tangent-space map faces the viewer (mean nz {mean_z})");
 }
 

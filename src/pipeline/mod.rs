@@ -399,7 +399,8 @@ impl ViewSpec {
         };
         if let Some(mut image) = image {
             if let (Some(c), None) = (color, &image.albedo) {
-                image.albedo = Some(vec![c; image.normals.len()]);
+                let n = (image.width * image.height) as usize;
+                image.albedo = Some(vec![c; n]);
             }
             return Ok(Subject::Image(image));
         }

@@ -95,8 +95,8 @@ pub struct NormalImage {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Unit normals, `None` off the surface; rows downwards.
-    pub normals: Vec<Option<Vec3>>,
+    /// Unit normals packed in 32 bits ([`Packed`]), rows downwards: see [`NormalImage::normal`].
+    normals: Vec<Packed>,
     /// Linear base colour per pixel.
     pub albedo: Option<Vec<Vec3>>,
     /// Depth per pixel (image heights), when given.
@@ -129,8 +129,8 @@ impl NormalImage {
                     source,
                     format!("pixel {i}: a normal must be finite, non-zero and face the camera (z > 0)"),
                 )),
-                Some(u) => Ok(u),
-                None => Ok(None),
+                Some(u) => Ok(Packed::new(u)),
+                None => Ok(Packed::NONE),
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(NormalImage {
@@ -203,6 +203,17 @@ impl NormalImage {
         pixels.decode(&named, (encoding, green), mask, depth, albedo)
     }
 
+    /// The unit normal at pixel `i` (rows downwards), `None` off the surface; within 1e-4
+    /// rad of the decoded one ([`Packed`]).
+    pub fn normal(&self, i: usize) -> Option<Vec3> {
+        self.normals[i].get()
+    }
+
+    /// The normals, pixel by pixel as [`NormalImage::normal`] gives them.
+    pub fn normals(&self) -> impl ExactSizeIterator<Item = Option<Vec3>> + '_ {
+        self.normals.iter().map(|n| n.get())
+    }
+
     /// The orthographic front camera of the image at `scale` times its size.
     pub fn camera(&self, scale: u32) -> Result<Camera> {
         let spec = CameraSpec {
@@ -253,7 +264,7 @@ impl NormalImage {
             let px = (x0 as i64 + dx).clamp(0, self.width as i64 - 1) as usize;
             let py = (y0 as i64 + dy).clamp(0, self.height as i64 - 1) as usize;
             let i = py * self.width as usize + px;
-            if let Some(ni) = self.normals[i] {
+            if let Some(ni) = self.normals[i].get() {
                 cover += wgt;
                 n += ni * wgt;
                 d += self.depth.as_ref().map_or(1.0, |v| v[i]) * wgt;
@@ -320,10 +331,10 @@ impl Pixels {
             .map(|i| {
                 let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
                 // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
-                on.then(|| (decoded(i) * flip).try_normalize()).flatten()
+                Packed::new(on.then(|| (decoded(i) * flip).try_normalize()).flatten())
             })
             .collect::<Vec<_>>();
-        if normals.iter().all(Option::is_none) {
+        if normals.iter().all(|n| *n == Packed::NONE) {
             if let (Some(d), true) = (named.depth, mask.iter().any(|&m| m)) {
                 let why = format!("no depth is positive inside the mask (from {mask_source}); depth 0 or less is background");
                 return Err(Error::input(d, why));
@@ -334,6 +345,40 @@ impl Pixels {
             ));
         }
         Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
+    }
+}
+
+/// A unit normal (or none) in 32 bits: its octahedral coordinates (the unit sphere unfolded
+/// onto the square [−1, 1]²), 16 bits each. An 8192² image's normals take 268 MB, not the
+/// 1.07 GB of `Option<Vec3>`. Rounding to the coordinates' step, 2/65534, moves a normal by
+/// under 1e-4 rad (0.006°: tested), about a 16-bit file's own step; 65535, never a
+/// coordinate, marks no normal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Packed(u32);
+
+impl Packed {
+    const NONE: Packed = Packed(u32::MAX);
+    const STEPS: f32 = 65534.0;
+
+    fn new(n: Option<Vec3>) -> Packed {
+        let Some(n) = n else { return Packed::NONE };
+        let p = n.truncate() / (n.x.abs() + n.y.abs() + n.z.abs());
+        // The lower half folds over the square's corners.
+        let p = if n.z < 0.0 { (Vec2::ONE - Vec2::new(p.y.abs(), p.x.abs())) * p.signum() } else { p };
+        let q = ((p * 0.5 + 0.5).clamp(Vec2::ZERO, Vec2::ONE) * Packed::STEPS).round();
+        Packed(q.x as u32 | (q.y as u32) << 16)
+    }
+
+    fn get(self) -> Option<Vec3> {
+        if self == Packed::NONE {
+            return None;
+        }
+        let q = Vec2::new((self.0 & 0xFFFF) as f32, (self.0 >> 16) as f32);
+        let p = q / Packed::STEPS * 2.0 - 1.0;
+        let z = 1.0 - p.x.abs() - p.y.abs();
+        let t = (-z).max(0.0);
+        let xy = p - t * p.signum();
+        Some(Vec3::new(xy.x, xy.y, z).normalize())
     }
 }
 
@@ -621,5 +666,31 @@ fn read_depth(path: &Path, w: u32, h: u32) -> Result<Vec<f32>> {
             i as u32 / w
         ))),
         None => Ok(depth),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_normals_are_within_1e_4_rad_of_the_normal() {
+        let mut worst = 0.0f32;
+        let axes = [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z];
+        // A spiral over the whole sphere, and the axes, where the folding meets itself.
+        let spiral = (0..200_000).map(|k| {
+            let z = 1.0 - 2.0 * (k as f32 + 0.5) / 200_000.0;
+            let phi = k as f32 * 2.399_963;
+            let r = (1.0 - z * z).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        });
+        for n in spiral.chain(axes) {
+            let got = Packed::new(Some(n)).get().expect("a normal");
+            assert!((got.length() - 1.0).abs() < 1e-6, "{n} → {got}");
+            // The chord, not acos of the dot: at these angles f32's acos is off by 3e-4.
+            worst = worst.max((got - n).length());
+        }
+        assert!(worst < 1e-4, "worst angle {worst} rad");
+        assert_eq!(Packed::new(None).get(), None);
     }
 }
