@@ -151,19 +151,37 @@ impl NormalImage {
         spec.size()?; // the declared size, checked before the pixels are decoded
         let img = crate::picture::read(path, "normal image")?;
         let (width, height) = (img.width(), img.height());
-        let is_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
-        let has_alpha = img.color().has_alpha();
-        // The decoded file goes as it is converted, and its floats are taken as RGBA
-        // quadruples without a copy where their allocation allows (an 8192² image is 1 GiB).
-        let floats = img.into_rgba32f().into_raw();
-        let raw = bytemuck::allocation::try_cast_vec(floats)
-            .unwrap_or_else(|(_, v)| bytemuck::pod_collect_to_vec(&v));
-        let pixels = Pixels { width, height, raw, is_float, has_alpha };
+        let kind = (
+            matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F),
+            img.color().has_alpha(),
+        );
         let mask = spec.mask.as_deref().map(|m| read_mask(m, width, height)).transpose()?;
         let depth = spec.depth.as_deref().map(|d| read_depth(d, width, height)).transpose()?;
         let albedo = spec.albedo.as_deref().map(|a| read_albedo(a, width, height)).transpose()?;
         let named = Named { normals: path, depth: spec.depth.as_deref() };
-        pixels.decode(&named, (spec.encoding, spec.green), mask, depth, albedo)
+        let how = (spec.encoding, spec.green);
+        let decode = |values: &dyn Values| {
+            decode_values(values, (width, height, kind), &named, how, (mask, depth, albedo))
+        };
+        // 8- and 16-bit files are read in their own buffer (as floats, an 8192² image takes
+        // 1 GiB); floats as RGBA quadruples, without a copy where their allocation allows.
+        use image::DynamicImage as D;
+        match &img {
+            D::ImageLuma8(b) => decode(&Samples::new(b.as_raw(), 1)),
+            D::ImageLumaA8(b) => decode(&Samples::new(b.as_raw(), 2)),
+            D::ImageRgb8(b) => decode(&Samples::new(b.as_raw(), 3)),
+            D::ImageRgba8(b) => decode(&Samples::new(b.as_raw(), 4)),
+            D::ImageLuma16(b) => decode(&Samples::wide(b.as_raw(), 1)),
+            D::ImageLumaA16(b) => decode(&Samples::wide(b.as_raw(), 2)),
+            D::ImageRgb16(b) => decode(&Samples::wide(b.as_raw(), 3)),
+            D::ImageRgba16(b) => decode(&Samples::wide(b.as_raw(), 4)),
+            _ => {
+                let floats = img.into_rgba32f().into_raw();
+                let raw: Vec<[f32; 4]> = bytemuck::allocation::try_cast_vec(floats)
+                    .unwrap_or_else(|(_, v)| bytemuck::pod_collect_to_vec(&v));
+                decode(&raw)
+            }
+        }
     }
 
     /// A normal image from colour values in memory, read as a file's pixels are (`raw`: RGBA
@@ -200,7 +218,8 @@ impl NormalImage {
             ));
         }
         let named = Named { normals: source, depth: depth.as_ref().map(|_| depth_source) };
-        pixels.decode(&named, (encoding, green), mask, depth, albedo)
+        let kind = (pixels.is_float, pixels.has_alpha);
+        decode_values(&pixels.raw, (w, h, kind), &named, (encoding, green), (mask, depth, albedo))
     }
 
     /// The unit normal at pixel `i` (rows downwards), `None` off the surface; within 1e-4
@@ -296,56 +315,115 @@ struct Named<'a> {
     depth: Option<&'a Path>,
 }
 
-impl Pixels {
-    /// Decodes the values (encoding and green guessed when `Auto`), finds the mask when none
-    /// is given and keeps the surface: inside the mask, with positive depth when depth is given.
-    fn decode(
-        self,
-        named: &Named,
-        (encoding, green): (NormalEncoding, GreenAxis),
-        mask: Option<Vec<bool>>,
-        depth: Option<Vec<f32>>,
-        albedo: Option<Vec<Vec3>>,
-    ) -> Result<NormalImage> {
-        let Pixels { width, height, raw, is_float, has_alpha } = self;
-        if raw.par_iter().any(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(Error::input(named.normals, "the normal image holds NaN or infinite values"));
-        }
-        let encoding = match encoding {
-            NormalEncoding::Auto => guess_encoding(&raw, is_float),
-            e => e,
-        };
-        // Each pixel decoded where it is read, not into an image of its own (805 MB at 8192²).
-        let decoded = |i: usize| decode(Vec3::new(raw[i][0], raw[i][1], raw[i][2]), encoding);
-        let (mask, mask_source) = match mask {
-            Some(m) => (m, "the mask image"),
-            None => auto_mask(&raw, &decoded, has_alpha, width, height),
-        };
-        let green = match green {
-            GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
-            g => g,
-        };
-        let flip = if green == GreenAxis::Down { Vec3::new(1.0, -1.0, 1.0) } else { Vec3::ONE };
-        let normals = (0..raw.len())
-            .into_par_iter()
-            .map(|i| {
-                let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
-                // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
-                Packed::new(on.then(|| (decoded(i) * flip).try_normalize()).flatten())
-            })
-            .collect::<Vec<_>>();
-        if normals.iter().all(|n| *n == Packed::NONE) {
-            if let (Some(d), true) = (named.depth, mask.iter().any(|&m| m)) {
-                let why = format!("no depth is positive inside the mask (from {mask_source}); depth 0 or less is background");
-                return Err(Error::input(d, why));
-            }
-            return Err(Error::input(
-                named.normals,
-                format!("no pixel is surface (mask from {mask_source})"),
-            ));
-        }
-        Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
+/// A normal image's colour values, pixel by pixel: RGBA, in [0, 1] for integer pictures
+/// (grey is its own red, green and blue; opaque without alpha), as a file's pixels are read.
+trait Values: Sync {
+    /// How many pixels.
+    fn count(&self) -> usize;
+    /// The values of pixel `i`.
+    fn at(&self, i: usize) -> [f32; 4];
+}
+
+impl Values for Vec<[f32; 4]> {
+    fn count(&self) -> usize {
+        self.len()
     }
+
+    fn at(&self, i: usize) -> [f32; 4] {
+        self[i]
+    }
+}
+
+/// An integer picture's samples in its own buffer, `channels` a pixel (grey, grey and alpha,
+/// RGB or RGBA), read as the `image` crate converts them to floats (value / maximum).
+struct Samples<'a, T> {
+    data: &'a [T],
+    channels: usize,
+    max: f32,
+}
+
+impl<'a> Samples<'a, u8> {
+    fn new(data: &'a [u8], channels: usize) -> Samples<'a, u8> {
+        Samples { data, channels, max: u8::MAX as f32 }
+    }
+}
+
+impl<'a> Samples<'a, u16> {
+    fn wide(data: &'a [u16], channels: usize) -> Samples<'a, u16> {
+        Samples { data, channels, max: u16::MAX as f32 }
+    }
+}
+
+impl<T: Copy + Sync + Into<f32>> Values for Samples<'_, T> {
+    fn count(&self) -> usize {
+        self.data.len() / self.channels
+    }
+
+    fn at(&self, i: usize) -> [f32; 4] {
+        let p = &self.data[i * self.channels..(i + 1) * self.channels];
+        let v = |k: usize| (p[k].into() / self.max).clamp(0.0, 1.0);
+        match self.channels {
+            1 => [v(0), v(0), v(0), 1.0],
+            2 => [v(0), v(0), v(0), v(1)],
+            3 => [v(0), v(1), v(2), 1.0],
+            _ => [v(0), v(1), v(2), v(3)],
+        }
+    }
+}
+
+/// A normal image's mask, depth and albedo, each when given.
+type Companions = (Option<Vec<bool>>, Option<Vec<f32>>, Option<Vec<Vec3>>);
+
+/// Decodes the values of a `w`x`h` picture (`kind`: whether they are floats, whether the
+/// fourth is alpha; encoding and green guessed when `Auto`), finds the mask when none is
+/// given and keeps the surface: inside the mask, with positive depth when depth is given.
+fn decode_values(
+    raw: &dyn Values,
+    (width, height, (is_float, has_alpha)): (u32, u32, (bool, bool)),
+    named: &Named,
+    (encoding, green): (NormalEncoding, GreenAxis),
+    (mask, depth, albedo): Companions,
+) -> Result<NormalImage> {
+    let n = raw.count();
+    if (0..n).into_par_iter().any(|i| !raw.at(i).iter().all(|v| v.is_finite())) {
+        return Err(Error::input(named.normals, "the normal image holds NaN or infinite values"));
+    }
+    let encoding = match encoding {
+        NormalEncoding::Auto => guess_encoding(raw, is_float),
+        e => e,
+    };
+    // Each pixel decoded where it is read, not into an image of its own (805 MB at 8192²).
+    let decoded = |i: usize| {
+        let p = raw.at(i);
+        decode(Vec3::new(p[0], p[1], p[2]), encoding)
+    };
+    let (mask, mask_source) = match mask {
+        Some(m) => (m, "the mask image"),
+        None => auto_mask(raw, &decoded, has_alpha, width, height),
+    };
+    let green = match green {
+        GreenAxis::Auto => guess_green(&decoded, &mask, width as usize),
+        g => g,
+    };
+    let flip = if green == GreenAxis::Down { Vec3::new(1.0, -1.0, 1.0) } else { Vec3::ONE };
+    let normals = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let on = mask[i] && depth.as_ref().is_none_or(|d| d[i] > 0.0);
+            // Renormalise: 8-bit and lossy encodings leave vectors a little off unit length.
+            Packed::new(on.then(|| (decoded(i) * flip).try_normalize()).flatten())
+        })
+        .collect::<Vec<_>>();
+    if normals.iter().all(|n| *n == Packed::NONE) {
+        if let (Some(d), true) = (named.depth, mask.iter().any(|&m| m)) {
+            let why = format!(
+                "no depth is positive inside the mask (from {mask_source}); depth 0 or less is background"
+            );
+            return Err(Error::input(d, why));
+        }
+        return Err(Error::input(named.normals, format!("no pixel is surface (mask from {mask_source})")));
+    }
+    Ok(NormalImage { width, height, normals, albedo, depth, encoding, green, mask_source })
 }
 
 /// A unit normal (or none) in 32 bits: its octahedral coordinates (the unit sphere unfolded
@@ -392,18 +470,19 @@ fn decode(v: Vec3, encoding: NormalEncoding) -> Vec3 {
 
 /// `Auto` made concrete (see [`NormalEncoding::Auto`]): a view-space normal faces the camera,
 /// so a reading that turns many pixels away is the wrong one.
-fn guess_encoding(raw: &[[f32; 4]], is_float: bool) -> NormalEncoding {
+fn guess_encoding(raw: &dyn Values, is_float: bool) -> NormalEncoding {
+    let pixels = || (0..raw.count()).into_par_iter().map(|i| raw.at(i));
     // Lossy float codecs (DWAB) leave tiny negatives in encoded maps; signed data has many.
-    let negative = raw.par_iter().filter(|p| p[..3].iter().any(|&v| v < -0.01)).count();
-    if is_float && negative * 100 > raw.len() {
+    let negative = pixels().filter(|p| p[..3].iter().any(|&v| v < -0.01)).count();
+    if is_float && negative * 100 > raw.count() {
         return NormalEncoding::Signed;
     }
     let away = |e: NormalEncoding| {
-        let n = raw.par_iter().filter(|p| {
+        let n = pixels().filter(|p| {
             let n = decode(Vec3::new(p[0], p[1], p[2]), e);
             n.length() > 0.5 && n.z < -0.1 * n.length()
         });
-        n.count() as f32 / raw.len() as f32
+        n.count() as f32 / raw.count() as f32
     };
     let linear_away = away(NormalEncoding::Linear);
     if linear_away > 0.02 && away(NormalEncoding::Srgb) < 0.002 {
@@ -512,24 +591,25 @@ fn box_blur_rows(v: &[Vec2], w: usize) -> Vec<Vec2> {
 
 /// The mask when no mask image is given (the module's list, steps 2 to 5).
 fn auto_mask(
-    raw: &[[f32; 4]],
+    raw: &dyn Values,
     decoded: &(impl Fn(usize) -> Vec3 + Sync),
     has_alpha: bool,
     w: u32,
     h: u32,
 ) -> (Vec<bool>, &'static str) {
-    if has_alpha && raw.iter().any(|p| p[3] < 0.5) {
-        return (raw.iter().map(|p| p[3] >= 0.5).collect(), "the alpha channel");
+    let n = raw.count();
+    if has_alpha && (0..n).into_par_iter().any(|i| raw.at(i)[3] < 0.5) {
+        return ((0..n).into_par_iter().map(|i| raw.at(i)[3] >= 0.5).collect(), "the alpha channel");
     }
     // A unit normal's encoding is never black, nor the zero vector.
     let is_normal = |i: usize| (0.5..=1.5).contains(&decoded(i).length());
-    if (0..raw.len()).into_par_iter().any(|i| !is_normal(i)) {
-        return ((0..raw.len()).into_par_iter().map(is_normal).collect(), "the pixels without a normal");
+    if (0..n).into_par_iter().any(|i| !is_normal(i)) {
+        return ((0..n).into_par_iter().map(is_normal).collect(), "the pixels without a normal");
     }
     if let Some(bg) = flat_background(raw, decoded, w, h) {
         return (bg.iter().map(|b| !b).collect(), "the flat background around the corners");
     }
-    (vec![true; raw.len()], "nothing: every pixel is surface")
+    (vec![true; n], "nothing: every pixel is surface")
 }
 
 /// The region of the corners' normal, grown from the corners (4-connected) while normals
@@ -538,7 +618,7 @@ fn auto_mask(
 /// (a quarter of them with nz below 0.5). A flat plate with bumps, whose flat part also holds one colour,
 /// meets its bumps at gentle slopes and keeps its flat part as surface.
 fn flat_background(
-    raw: &[[f32; 4]],
+    raw: &dyn Values,
     decoded: &(impl Fn(usize) -> Vec3 + Sync),
     w: u32,
     h: u32,
@@ -546,8 +626,8 @@ fn flat_background(
     let (w, h) = (w as usize, h as usize);
     let corners = [0, w - 1, (h - 1) * w, h * w - 1];
     // The same colour within about one 8-bit step, not merely a similar normal.
-    let key = raw[0];
-    if !corners.iter().all(|&i| (0..3).all(|c| (raw[i][c] - key[c]).abs() < 1e-3)) {
+    let key = raw.at(0);
+    if !corners.iter().all(|&i| (0..3).all(|c| (raw.at(i)[c] - key[c]).abs() < 1e-3)) {
         return None;
     }
     let flat = decoded(0).try_normalize()?;
@@ -565,7 +645,7 @@ fn flat_background(
         .into_iter()
         .flatten()
     };
-    let mut bg = vec![false; raw.len()];
+    let mut bg = vec![false; raw.count()];
     let mut stack: Vec<usize> = corners.to_vec();
     corners.iter().for_each(|&i| bg[i] = true);
     while let Some(i) = stack.pop() {
@@ -579,13 +659,13 @@ fn flat_background(
     // Ringing lossy codecs leave next to a sharp outline: a few pixels more, more loosely.
     let loose = LOOSE_BACKGROUND_ANGLE.to_radians().cos();
     for _ in 0..3 {
-        let grow: Vec<usize> = (0..raw.len())
+        let grow: Vec<usize> = (0..raw.count())
             .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
             .filter(|&i| decoded(i).normalize_or_zero().dot(flat) >= loose)
             .collect();
         grow.iter().for_each(|&i| bg[i] = true);
     }
-    let mut rim: Vec<f32> = (0..raw.len())
+    let mut rim: Vec<f32> = (0..raw.count())
         .filter(|&i| !bg[i] && neighbours(i).any(|j| bg[j]))
         .map(|i| decoded(i).normalize_or_zero().dot(flat))
         .collect();
