@@ -95,7 +95,7 @@ pub struct NormalImage {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Unit normals packed in 32 bits ([`Packed`]), rows downwards: see [`NormalImage::normal`].
+    /// Unit normals packed in 32 bits, rows downwards: see [`NormalImage::normal`].
     normals: Vec<Packed>,
     /// Linear base colour per pixel.
     pub albedo: Option<Vec<Vec3>>,
@@ -223,7 +223,7 @@ impl NormalImage {
     }
 
     /// The unit normal at pixel `i` (rows downwards), `None` off the surface; within 1e-4
-    /// rad of the decoded one ([`Packed`]).
+    /// rad of the decoded one (normals are kept in 32 bits a pixel, octahedral).
     pub fn normal(&self, i: usize) -> Option<Vec3> {
         self.normals[i].get()
     }
