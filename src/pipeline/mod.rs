@@ -1041,7 +1041,7 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
     let occluded = job.occlusion.mode != Occlusion::Off;
     let (mut radiance, mut occlusion) =
         (Vec::with_capacity(n), Vec::with_capacity(if occluded { n } else { 0 }));
-    let mut frame = render_in_rows(engine, job, extras, |rows| {
+    let mut frame = render_in_rows(engine, job, (extras, true), |rows| {
         radiance.extend(rows.rgba);
         occlusion.extend(rows.occlusion.into_iter().flatten());
         Ok(())
@@ -1075,11 +1075,12 @@ impl RadianceRows {
 }
 
 /// [`render_frame`] without the radiance held: with [`Extras::radiance`], each row of tiles'
-/// radiance goes to `rows` as it is finished, top to bottom.
+/// radiance goes to `rows` as it is finished, top to bottom. Without `paint` the frame's
+/// picture is left empty (an EXR needs only the radiance: 1 GiB less at 16384²).
 fn render_in_rows(
     engine: &Engine,
     job: &RenderJob,
-    extras: Extras,
+    (extras, paint): (Extras, bool),
     mut rows: impl FnMut(RadianceRows) -> Result<()>,
 ) -> Result<Frame> {
     let v = &job.view.sized()?;
@@ -1091,7 +1092,7 @@ fn render_in_rows(
     let mut timings = Timings::default();
     let plan = v.plan(engine, k, v.halo(k, extras, 0), job.quantize.as_ref().map_or(0, |q| q.reach()))?;
     let (w, h) = v.size;
-    let mut picture = RgbaImage::new(w, h);
+    let mut picture = if paint { RgbaImage::new(w, h) } else { RgbaImage::new(0, 0) };
     let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
     let occluded = job.occlusion.mode != Occlusion::Off;
     let mut band: Option<RadianceRows> = None;
@@ -1116,7 +1117,9 @@ fn render_in_rows(
             Ok(tiled::core_of(&region, &tile.region.scaled(k), k, &tile.core))
         };
         let values = t.time("shading", || shade(job.alpha, job.gamma, ao.as_ref()))?;
-        tiled::paste_picture(&mut picture, &tile.core, &t.time("stylize", || finish(&values))?);
+        if paint {
+            tiled::paste_picture(&mut picture, &tile.core, &t.time("stylize", || finish(&values))?);
+        }
         if extras.radiance {
             // Tiles come a row at a time, left to right: a row starts at x = 0.
             let (window, at) = (a.window.scaled_down(k), Rect { y: 0, ..tile.core });
@@ -1245,7 +1248,7 @@ fn render_exr(engine: &Engine, job: &RenderJob, extras: Extras, output: &Path) -
             })
         });
         let mut stopped = false;
-        let frame = render_in_rows(engine, job, extras, |rows| {
+        let frame = render_in_rows(engine, job, (extras, false), |rows| {
             stopped |= send.send(rows).is_err();
             if stopped {
                 return Err(Error::input(output, "the EXR writer stopped"));
