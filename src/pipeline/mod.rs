@@ -858,6 +858,11 @@ pub fn load_env(source: &EnvSource, exposure: f32) -> Result<(Environment, Vec<S
 }
 
 impl RenderJob {
+    /// Whether ambient occlusion is on (plain or warped).
+    fn occluded(&self) -> bool {
+        self.occlusion.mode != Occlusion::Off
+    }
+
     /// The environment, loaded, exposed, median-cut and uploaded (kept by the engine).
     fn environment(&self, engine: &Engine) -> Result<Arc<PreparedEnv>> {
         let env_path = match &self.env {
@@ -986,7 +991,7 @@ impl RenderJob {
     pub fn check(&self) -> Result<()> {
         self.occlusion.check()?;
         let image = matches!(self.view.input, Input::NormalImage { .. } | Input::NormalImageData(_));
-        if image && self.occlusion.mode != Occlusion::Off {
+        if image && self.occluded() {
             return Err(occlusion::needs_mesh());
         }
         if let Some(trace) = &self.trace {
@@ -994,7 +999,7 @@ impl RenderJob {
             if image {
                 return Err(crate::trace::needs_mesh());
             }
-            if self.occlusion.mode != Occlusion::Off {
+            if self.occluded() {
                 return Err(Error::Invalid(
                     "--trace casts shadow rays itself: --ao is the real-time shading's; give --ao off".into(),
                 ));
@@ -1038,7 +1043,7 @@ pub fn render_frame(engine: &Engine, job: &RenderJob, extras: Extras) -> Result<
         )?;
     }
     let n = if extras.radiance { (w * h) as usize } else { 0 };
-    let occluded = job.occlusion.mode != Occlusion::Off;
+    let occluded = job.occluded();
     let (mut radiance, mut occlusion) =
         (Vec::with_capacity(n), Vec::with_capacity(if occluded { n } else { 0 }));
     let mut frame = render_in_rows(engine, job, (extras, true), |rows| {
@@ -1062,6 +1067,9 @@ pub struct RadianceRows {
 }
 
 impl RadianceRows {
+    /// The EXR channels' names, in the order of [`RadianceRows::channels`].
+    const CHANNELS: [&str; 5] = ["R", "G", "B", "A", "ao"];
+
     /// The rows as EXR channels: R, G, B, A, then the occlusion if any.
     fn channels(self) -> Vec<Vec<f32>> {
         let rgba = (0..4).map(|c| self.rgba.iter().map(|p| p[c]).collect());
@@ -1094,7 +1102,7 @@ fn render_in_rows(
     let (w, h) = v.size;
     let mut picture = if paint { RgbaImage::new(w, h) } else { RgbaImage::new(0, 0) };
     let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
-    let occluded = job.occlusion.mode != Occlusion::Off;
+    let occluded = job.occluded();
     let mut band: Option<RadianceRows> = None;
     let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
         let ao = t.time("occlusion", || job.occlusion(engine, &subject, a, (k, job.alpha)))?;
@@ -1233,8 +1241,8 @@ pub fn render(engine: &Engine, job: &RenderJob, output: &Path) -> Result<Vec<Str
 /// [`render`] into an EXR of the linear radiance (and occlusion), written a row of tiles at
 /// a time as they are shaded: a writer thread takes the rows, so only a row is held.
 fn render_exr(engine: &Engine, job: &RenderJob, extras: Extras, output: &Path) -> Result<Vec<String>> {
-    let occluded = job.occlusion.mode != Occlusion::Off;
-    let names: &[&str] = if occluded { &["R", "G", "B", "A", "ao"] } else { &["R", "G", "B", "A"] };
+    let occluded = job.occluded();
+    let names = &RadianceRows::CHANNELS[..if occluded { 5 } else { 4 }];
     let size = job.view.sized()?.size;
     // One row waits while the writer compresses the one before.
     let (send, take) = std::sync::mpsc::sync_channel::<RadianceRows>(1);

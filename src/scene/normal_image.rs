@@ -165,23 +165,16 @@ impl NormalImage {
         };
         // 8- and 16-bit files are read in their own buffer (as floats, an 8192² image takes
         // 1 GiB); floats as RGBA quadruples, without a copy where their allocation allows.
-        use image::DynamicImage as D;
-        match &img {
-            D::ImageLuma8(b) => decode(&Samples::new(b.as_raw(), 1)),
-            D::ImageLumaA8(b) => decode(&Samples::new(b.as_raw(), 2)),
-            D::ImageRgb8(b) => decode(&Samples::new(b.as_raw(), 3)),
-            D::ImageRgba8(b) => decode(&Samples::new(b.as_raw(), 4)),
-            D::ImageLuma16(b) => decode(&Samples::wide(b.as_raw(), 1)),
-            D::ImageLumaA16(b) => decode(&Samples::wide(b.as_raw(), 2)),
-            D::ImageRgb16(b) => decode(&Samples::wide(b.as_raw(), 3)),
-            D::ImageRgba16(b) => decode(&Samples::wide(b.as_raw(), 4)),
-            _ => {
-                let floats = img.into_rgba32f().into_raw();
-                let raw: Vec<[f32; 4]> = bytemuck::allocation::try_cast_vec(floats)
-                    .unwrap_or_else(|(_, v)| bytemuck::pod_collect_to_vec(&v));
-                decode(&raw)
-            }
+        if let Some(f) = img.as_flat_samples_u8() {
+            return decode(&Samples { data: f.samples, channels: f.layout.channels.into(), max: 255.0 });
         }
+        if let Some(f) = img.as_flat_samples_u16() {
+            return decode(&Samples { data: f.samples, channels: f.layout.channels.into(), max: 65535.0 });
+        }
+        let floats = img.into_rgba32f().into_raw();
+        let raw: Vec<[f32; 4]> = bytemuck::allocation::try_cast_vec(floats)
+            .unwrap_or_else(|(_, v)| bytemuck::pod_collect_to_vec(&v));
+        decode(&raw)
     }
 
     /// A normal image from colour values in memory, read as a file's pixels are (`raw`: RGBA
@@ -340,18 +333,6 @@ struct Samples<'a, T> {
     data: &'a [T],
     channels: usize,
     max: f32,
-}
-
-impl<'a> Samples<'a, u8> {
-    fn new(data: &'a [u8], channels: usize) -> Samples<'a, u8> {
-        Samples { data, channels, max: u8::MAX as f32 }
-    }
-}
-
-impl<'a> Samples<'a, u16> {
-    fn wide(data: &'a [u16], channels: usize) -> Samples<'a, u16> {
-        Samples { data, channels, max: u16::MAX as f32 }
-    }
 }
 
 impl<T: Copy + Sync + Into<f32>> Values for Samples<'_, T> {

@@ -167,7 +167,7 @@ pub struct Lut {
 
 const LUT_SIZE: usize = 1024;
 
-/// Steps of strength in the faded table ([`Lut::get_srgb8_faded`]): rounding a strength to
+/// Steps of strength in the faded table ([`Lut::faded_srgb8`]): rounding a strength to
 /// the nearest step moves a channel of these maps by under half an 8-bit level (tested).
 const FADE_STEPS: usize = 256;
 
@@ -193,12 +193,6 @@ impl Lut {
         // Maps are made only here, in MAPS, and their names differ.
         let k = MAPS.iter().position(|m| m.name == map.name).expect("every map is one of MAPS");
         TABLES[k].get_or_init(|| Lut::new(map))
-    }
-
-    /// sRGB8 at `t` faded towards its grey by `1 - strength`, the strength rounded to a
-    /// step of the faded table: [`Lut::get`] encoded, without the encoding's arithmetic.
-    pub fn get_srgb8_faded(&self, t: f32, strength: f32) -> [u8; 3] {
-        self.faded_srgb8()[self.faded_cell(t, strength)]
     }
 
     /// The faded table in sRGB8, made on first use: [`Lut::faded_cells`] index it.
@@ -358,6 +352,8 @@ mod tests {
     #[test]
     fn the_faded_table_is_the_encoded_fade_within_one_level() {
         use crate::color::to_srgb8_fast;
+        // sRGB8 at `t` faded by `1 - s`, the strength rounded to a step of the table.
+        let faded = |lut: &Lut, t: f32, s: f32| lut.faded_srgb8()[lut.faded_cell(t, s)];
         for m in &MAPS {
             let lut = Lut::shared(m);
             let (mut worst, mut apart) = (0, 0);
@@ -368,7 +364,7 @@ mod tests {
                 };
                 for j in 0..=300 {
                     let s = j as f32 / 300.0;
-                    let (got, want) = (lut.get_srgb8_faded(t, s), lut.get(t, s).map(to_srgb8_fast));
+                    let (got, want) = (faded(lut, t, s), lut.get(t, s).map(to_srgb8_fast));
                     let d = got.iter().zip(want).map(|(a, b)| a.abs_diff(b)).max().unwrap_or(0);
                     worst = worst.max(d);
                     apart += usize::from(d > 0);
@@ -378,7 +374,7 @@ mod tests {
             // Rounding the strength moves most colours by less than the encoding's rounding.
             assert!(apart * 4 < 501 * 301, "{}: {apart} colours a level apart", m.name);
             // At the steps themselves, exact.
-            assert_eq!(lut.get_srgb8_faded(0.3, 0.5), lut.get(0.3, 0.5).map(to_srgb8_fast), "{}", m.name);
+            assert_eq!(faded(lut, 0.3, 0.5), lut.get(0.3, 0.5).map(to_srgb8_fast), "{}", m.name);
         }
     }
 }

@@ -87,7 +87,7 @@ impl Quantity {
     /// surface is flat against `range`, everything else shows fully.
     pub fn strength(self, desc: &Descriptor, i: usize, range: f32) -> f32 {
         match self {
-            Quantity::Directions => tanh(curvedness(desc.ku(i), desc.kv(i)) / range),
+            Quantity::Directions => direction_strength(desc.ku(i), desc.kv(i), range),
             _ => 1.0,
         }
     }
@@ -151,13 +151,20 @@ pub fn curvedness(ku: f32, kv: f32) -> f32 {
     (0.5 * (ku * ku + kv * kv)).sqrt()
 }
 
+/// How strongly a direction shows where the principal curvatures are `ku`, `kv`: it fades
+/// where the surface is flat against `range`.
+#[inline(always)]
+fn direction_strength(ku: f32, kv: f32, range: f32) -> f32 {
+    tanh(curvedness(ku, kv) / range)
+}
+
 /// The directions view's map positions ([`Quantity::position`] of the value) and strengths
 /// ([`Quantity::strength`]) of a row of the descriptor's `curv`, in one tight loop: the
 /// same arithmetic, vectorized.
 pub fn directions_row(curv: &[[f32; 4]], range: f32, (t, s): (&mut [f32], &mut [f32])) {
     for ((c, t), s) in curv.iter().zip(t).zip(s) {
-        *t = angle_degrees(c[2], c[3]) / 180.0;
-        *s = tanh(curvedness(c[0], c[1]) / range);
+        *t = Quantity::Directions.position(angle_degrees(c[2], c[3]), range);
+        *s = direction_strength(c[0], c[1], range);
     }
 }
 
