@@ -60,6 +60,83 @@ fn a_gaussian_groove_has_one_valley_along_its_axis_and_ridges_on_its_shoulders()
     }
 }
 
+/// The lines of kind `kind` among `lines`.
+fn of_kind(lines: &[Polyline], kind: LineKind) -> Vec<Polyline> {
+    lines.iter().filter(|l| l.kind == kind).cloned().collect()
+}
+
+#[test]
+fn ridges_and_valleys_keep_to_their_own_thresholds() {
+    let (n, sigma) = (384, 30.0);
+    let gb = groove(n, 60.0, sigma);
+    let d = cpu::descriptor(&gb, &AnalysisParams { scale: 0.005, ..Default::default() }).unwrap();
+    let base = FeatureParams { ridges: true, valleys: true, ..Default::default() };
+    let lines = |ridge_threshold, valley_threshold| {
+        let p = FeatureParams { ridge_threshold, valley_threshold, ..base };
+        features::extract(&gb, &d, &p, &LineParams::default())
+    };
+    let both = lines(base.ridge_threshold, base.valley_threshold);
+    let (ridges, valleys) = (of_kind(&both, LineKind::Ridge), of_kind(&both, LineKind::Valley));
+    assert!(!ridges.is_empty() && valleys.len() == 1, "{} ridges, {} valleys", ridges.len(), valleys.len());
+    // The strongest |κ| each kind reaches along its lines.
+    let peak = |ls: &[Polyline], threshold: f32| {
+        ls.iter().flat_map(|l| l.strength.iter()).fold(0.0f32, |a, s| a.max(*s)) * threshold
+    };
+    let (kr, kv) = (peak(&ridges, base.ridge_threshold), peak(&valleys, base.valley_threshold));
+    assert!(kv > kr, "the valley ({kv}) is sharper than the shoulders ({kr})");
+    // A valley threshold above the valley's |κ| but below nothing the ridges need: the
+    // valley goes, the ridges are the same lines (and the other way round).
+    let ridges_only = lines(base.ridge_threshold, 2.0 * kv);
+    assert_eq!(of_kind(&ridges_only, LineKind::Valley), vec![], "the valley stays at threshold {}", 2.0 * kv);
+    assert_eq!(of_kind(&ridges_only, LineKind::Ridge), ridges);
+    let valleys_only = lines(2.0 * kr, base.valley_threshold);
+    assert_eq!(of_kind(&valleys_only, LineKind::Ridge), vec![], "ridges stay at threshold {}", 2.0 * kr);
+    assert_eq!(of_kind(&valleys_only, LineKind::Valley), valleys);
+}
+
+#[test]
+fn a_valley_is_as_strong_as_its_curvature_along_it() {
+    // A groove deepening up the picture, A(y) from 20 to 60 px: at its axis the surface
+    // bends by κ = A / σ² per pixel (the slope there is small), n times that per image
+    // height; a valley's strength is that over its threshold.
+    let (n, sigma) = (384u32, 30.0f32);
+    let depth = |y: f32| 40.0 + 40.0 * y / n as f32;
+    let gb = height_field(n, |p| {
+        let e = (-p.x * p.x / (2.0 * sigma * sigma)).exp();
+        let a = depth(p.y);
+        (-a * e, Vec2::new(a * e * p.x / (sigma * sigma), -40.0 / n as f32 * e))
+    });
+    let found = feature_lines(&gb, 0.005);
+    let valleys = of_kind(&found, LineKind::Valley);
+    assert_eq!(valleys.len(), 1, "one valley");
+    let v = &valleys[0];
+    assert_eq!(v.strength.len(), v.points.len(), "a strength per vertex");
+    let threshold = FeatureParams::default().valley_threshold;
+    // Strength × threshold over the groove's κ every 8 rows, away from the ends (where the
+    // picture's border bounds the descriptor). Between vertices the line's pen, 1 /
+    // strength, is the straight blend of theirs (simplification keeps it so within 0.04).
+    let pen_at = |y: f32| {
+        let seg =
+            v.points.windows(2).zip(v.strength.windows(2)).find(|(p, _)| (p[0].y - y) * (p[1].y - y) <= 0.0);
+        seg.map(|(p, s)| {
+            let t = (y - p[0].y) / (p[1].y - p[0].y);
+            1.0 / s[0] + t * (1.0 / s[1] - 1.0 / s[0])
+        })
+    };
+    let ratios: Vec<f32> = (-168..=168)
+        .step_by(8)
+        // The field's y is up, the picture's rows down.
+        .filter_map(|y| pen_at(n as f32 / 2.0 - y as f32).map(|pen| (y as f32, threshold / pen)))
+        .map(|(y, k)| k / (depth(y) / (sigma * sigma) * n as f32))
+        .collect();
+    assert!(ratios.len() > 30, "{} rows checked along the valley", ratios.len());
+    // The descriptor's smoothing at this scale takes a few percent off the peak.
+    assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.08), "strength × threshold / κ: {ratios:?}");
+    let first = v.points.iter().zip(&v.strength).min_by(|a, b| a.0.y.total_cmp(&b.0.y)).unwrap();
+    let last = v.points.iter().zip(&v.strength).max_by(|a, b| a.0.y.total_cmp(&b.0.y)).unwrap();
+    assert!(first.1 > &(2.0 * last.1), "strength {} at the top, {} at the bottom", first.1, last.1);
+}
+
 #[test]
 fn bumps_and_a_sphere_give_what_their_shapes_have() {
     let n = 384;

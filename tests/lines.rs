@@ -214,6 +214,66 @@ fn taper_thins_far_lines_and_keeps_near_ones() {
     }
 }
 
+#[test]
+fn width_and_opacity_follow_strength_along_a_line_without_beads() {
+    // A straight valley across the picture, its strength growing from 1 to 5, a vertex
+    // every 2 px (so its pen changes in many runs).
+    let xs: Vec<f32> = (0..=130).map(|i| 20.0 + 2.0 * i as f32).collect();
+    let strength_at = |x: f32| 1.0 + 4.0 * (x - 20.0) / 260.0;
+    let line = Polyline {
+        points: xs.iter().map(|&x| Vec2::new(x, 50.5)).collect(),
+        depth: vec![1.0; xs.len()],
+        closed: false,
+        kind: LineKind::Valley,
+        strength: xs.iter().map(|&x| strength_at(x)).collect(),
+    };
+    let style = LineStyle { width: 10.0, strength_width: 1.0, strength_opacity: 1.0, ..Default::default() };
+    let full = style.width_of(LineKind::Valley);
+    let img = drawn(image::RgbaImage::new(300, 100), std::slice::from_ref(&line), &style);
+    let alpha = |x: u32, y: u32| img.get_pixel(x, y).0[3] as f32 / 255.0;
+    let mut last_centre = 0.0;
+    // From where the stroke is wider than a pixel (so covers the centre row).
+    for x in 40..270 {
+        // 1 − 1/s at the column's centre, in the pen's steps of 1/32 (and one for the
+        // segment's mean strength).
+        let f = 1.0 - 1.0 / strength_at(x as f32 + 0.5);
+        let centre = alpha(x, 50);
+        assert!((centre - f).abs() < 0.07, "x {x}: opacity {centre}, want {f}");
+        // Width × opacity of ink down the column.
+        let ink: f32 = (0..100).map(|y| alpha(x, y)).sum();
+        assert!(
+            (ink - full * f * f).abs() < 0.1 * full * f * f + 0.15,
+            "x {x}: ink {ink}, want {}",
+            full * f * f
+        );
+        // Runs overlap where they meet: a bead would be darker than the run after it.
+        assert!(centre >= last_centre - 1.5 / 255.0, "x {x}: a bead ({last_centre} before {centre})");
+        last_centre = centre;
+    }
+    // In SVG: one path per run, widening and darkening along the line.
+    let doc = svg::document(std::slice::from_ref(&line), &style, 300, 100, None, "");
+    let widths: Vec<f32> =
+        doc.split("stroke-width=\"").skip(2).map(|t| t[..t.find('"').unwrap()].parse().unwrap()).collect();
+    assert!(widths.len() > 10 && widths.windows(2).all(|w| w[1] >= w[0]), "run widths {widths:?}");
+    assert!(
+        doc.contains("stroke-opacity=\"0.") && resvg::usvg::Tree::from_str(&doc, &Default::default()).is_ok()
+    );
+    // A pen that does not vary draws the line as one path, closed if it is.
+    let ring: Vec<Vec2> =
+        (0..40).map(|i| Vec2::from_angle(i as f32 * 0.157) * 30.0 + Vec2::splat(50.0)).collect();
+    let ring = Polyline {
+        depth: vec![1.0; 40],
+        points: ring,
+        closed: true,
+        kind: LineKind::Valley,
+        strength: vec![],
+    };
+    let plain = LineStyle { width: 10.0, ..Default::default() };
+    let doc = svg::document(std::slice::from_ref(&ring), &plain, 300, 100, None, "");
+    assert_eq!(doc.matches("<path").count(), 1);
+    assert!(doc.contains(" Z\""), "{doc}");
+}
+
 /// `lines` stroked over `canvas`.
 fn drawn(
     mut canvas: image::RgbaImage,

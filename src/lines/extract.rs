@@ -84,6 +84,10 @@ pub struct Polyline {
     pub closed: bool,
     /// Silhouette or crease.
     pub kind: LineKind,
+    /// How strong the feature is at each vertex, as a multiple of its kind's threshold (at
+    /// least 1): |κ| for ridges and valleys, n·v's curvature for suggestive contours. Empty
+    /// for silhouettes and creases, which have no strength.
+    pub strength: Vec<f32>,
 }
 
 impl Polyline {
@@ -151,30 +155,55 @@ pub(crate) fn outlines(
     for kind in [LineKind::Silhouette, LineKind::Crease] {
         let edges: Vec<(Corner, Corner)> =
             cracks.iter().filter(|c| c.kind == kind).map(|c| (c.a, c.b)).collect();
-        out.extend(chain_polylines(edges, &|c| corner_pos(c, frame_w), depth, params, kind));
+        out.extend(chain_polylines(edges, (&|c| corner_pos(c, frame_w), None), depth, params, kind));
     }
     out
 }
 
-/// Edges between nodes (at `pos`) chained into pruned, smoothed, simplified polylines;
-/// `depth` gives each point's depth.
+/// What is known of a line's nodes: a node's position and, if its kind has one, its
+/// strength ([`Polyline::strength`]).
+pub(crate) type Nodes<'a> = (&'a dyn Fn(u32) -> Vec2, Option<&'a dyn Fn(u32) -> f32>);
+
+/// Edges between nodes chained into pruned, smoothed, simplified polylines; `depth` gives
+/// each point's depth.
 pub(crate) fn chain_polylines(
     edges: Vec<(u32, u32)>,
-    pos: &dyn Fn(u32) -> Vec2,
+    (pos, strength): Nodes,
     depth: &dyn Fn(Vec2) -> f32,
     params: &LineParams,
     kind: LineKind,
 ) -> Vec<Polyline> {
     let mut out = Vec::new();
     for chain in pruned_chains(edges, params.min_length, pos, params.smoothing) {
+        let closed = chain.closed;
         let mut points: Vec<Vec2> = chain.corners.iter().map(|&c| pos(c)).collect();
-        smooth(&mut points, chain.closed, params.smoothing);
-        let points = simplify(&points, chain.closed, params.tolerance);
+        smooth(&mut points, closed, params.smoothing);
+        let mut strength: Vec<f32> =
+            strength.map(|s| chain.corners.iter().map(|&c| s(c)).collect()).unwrap_or_default();
+        smooth(&mut strength, closed, params.smoothing);
+        // A vertex is kept where the line bends or where its pen (1 / strength) changes.
+        let pen: Vec<f32> = strength.iter().map(|s| 1.0 / s.max(1.0)).collect();
+        let n = points.len();
+        let off = |a: usize, b: usize, i: usize| match pen.is_empty() {
+            true => 0.0,
+            false => {
+                let t = (i - a) as f32 / (b - a) as f32;
+                (pen[i % n] - (pen[a % n] + t * (pen[b % n] - pen[a % n]))).abs() / PEN_TOLERANCE
+            }
+        };
+        let kept = kept_points(&points, closed, params.tolerance, off);
+        let points: Vec<Vec2> = kept.iter().map(|&k| points[k]).collect();
+        let strength =
+            strength.is_empty().then(Vec::new).unwrap_or_else(|| kept.iter().map(|&k| strength[k]).collect());
         let depth = points.iter().map(|p| depth(*p)).collect();
-        out.push(Polyline { points, depth, closed: chain.closed, kind });
+        out.push(Polyline { points, depth, closed, kind, strength });
     }
     out
 }
+
+/// How far simplification may move a line's pen (1 / strength, see [`Polyline::strength`])
+/// from the straight blend between the vertices it keeps.
+const PEN_TOLERANCE: f32 = 0.04;
 
 impl LineParams {
     /// How far from a line's nodes the depth lookup reads pixels: smoothing makes a point an
@@ -366,7 +395,8 @@ fn pruned_chains(
     let short = |c: &Chain| {
         let mut p: Vec<Vec2> = c.corners.iter().map(|&k| pos(k)).collect();
         smooth(&mut p, c.closed, smoothing);
-        Polyline { points: p, depth: vec![], closed: c.closed, kind: LineKind::Silhouette }.length()
+        Polyline { points: p, depth: vec![], closed: c.closed, kind: LineKind::Silhouette, strength: vec![] }
+            .length()
             < min_length
     };
     for _ in 0..4 {
@@ -519,13 +549,16 @@ fn merge_connectors(chains: Vec<Chain>, too_short: &dyn Fn(&Chain) -> bool) -> V
 }
 
 /// Laplacian smoothing with weight ½; open polylines keep their ends.
-fn smooth(points: &mut [Vec2], closed: bool, iterations: u32) {
+fn smooth<T>(points: &mut [T], closed: bool, iterations: u32)
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
     let n = points.len();
     if n < 3 {
         return;
     }
     let mut prev = points.to_vec();
-    let blend = |p: Vec2, a: Vec2, b: Vec2| p * 0.5 + (a + b) * 0.25;
+    let blend = |p: T, a: T, b: T| p * 0.5 + (a + b) * 0.25;
     for _ in 0..iterations {
         prev.copy_from_slice(points);
         for (i, w) in prev.windows(3).enumerate() {
@@ -540,42 +573,52 @@ fn smooth(points: &mut [Vec2], closed: bool, iterations: u32) {
 
 /// Douglas–Peucker simplification; a closed loop is split at its two farthest-apart points.
 pub fn simplify(points: &[Vec2], closed: bool, tolerance: f32) -> Vec<Vec2> {
-    if points.len() < 3 {
-        return points.to_vec();
-    }
-    if closed {
-        let far = (1..points.len()).max_by(|&a, &b| {
-            points[0].distance_squared(points[a]).total_cmp(&points[0].distance_squared(points[b]))
-        });
-        let far = far.unwrap_or(1);
-        let mut first = douglas_peucker(&points[..=far], tolerance);
-        let mut second: Vec<Vec2> = points[far..].to_vec();
-        second.push(points[0]);
-        let second = douglas_peucker(&second, tolerance);
-        first.pop();
-        first.extend(&second[..second.len() - 1]);
-        return first;
-    }
-    douglas_peucker(points, tolerance)
+    kept_points(points, closed, tolerance, |_, _, _| 0.0).into_iter().map(|k| points[k]).collect()
 }
 
-fn douglas_peucker(points: &[Vec2], tolerance: f32) -> Vec<Vec2> {
-    let mut keep = vec![false; points.len()];
-    keep[0] = true;
-    keep[points.len() - 1] = true;
-    let mut stack = vec![(0, points.len() - 1)];
+/// The indices of the points Douglas–Peucker keeps, in order: every point dropped lies
+/// within `tolerance` of the chord between the kept points around it, and its `off(a, b, i)`
+/// (another measure of how far point `i` strays from chord `a`–`b`, in its own tolerances)
+/// is at most 1. A closed loop is split at point 0 and the point farthest from it; then
+/// `off` gets indices along the loop, `n` standing for point 0 again.
+pub(crate) fn kept_points(
+    points: &[Vec2],
+    closed: bool,
+    tolerance: f32,
+    off: impl Fn(usize, usize, usize) -> f32,
+) -> Vec<usize> {
+    let n = points.len();
+    if n < 3 {
+        return (0..n).collect();
+    }
+    let at = |k: usize| points[k % n];
+    let last = if closed { n } else { n - 1 };
+    let mut keep = vec![false; last + 1];
+    (keep[0], keep[last]) = (true, true);
+    let mut stack = vec![];
+    if closed {
+        let from_first = |k: usize| points[0].distance_squared(points[k]);
+        let far = (1..n).max_by(|&a, &b| from_first(a).total_cmp(&from_first(b))).unwrap_or(1);
+        keep[far] = true;
+        stack.extend([(0, far), (far, n)]);
+    } else {
+        stack.push((0, last));
+    }
     while let Some((a, b)) = stack.pop() {
-        let (pa, pb) = (points[a], points[b]);
+        let (pa, pb) = (at(a), at(b));
         let dir = (pb - pa).normalize_or_zero();
         let dist = |p: Vec2| if dir == Vec2::ZERO { p.distance(pa) } else { (p - pa).perp_dot(dir).abs() };
-        let worst = (a + 1..b).map(|i| (i, dist(points[i]))).max_by(|x, y| x.1.total_cmp(&y.1));
-        if let Some((i, d)) = worst {
-            if d > tolerance {
+        let stray = |i: usize| (dist(at(i)), off(a, b, i));
+        let worst = (a + 1..b)
+            .map(|i| (i, stray(i)))
+            .max_by(|x, y| (x.1 .0 / tolerance).max(x.1 .1).total_cmp(&(y.1 .0 / tolerance).max(y.1 .1)));
+        if let Some((i, (d, o))) = worst {
+            if d > tolerance || o > 1.0 {
                 keep[i] = true;
                 stack.push((a, i));
                 stack.push((i, b));
             }
         }
     }
-    points.iter().zip(keep).filter_map(|(p, k)| k.then_some(*p)).collect()
+    (0..n).filter(|&k| keep[k]).collect()
 }

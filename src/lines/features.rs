@@ -25,8 +25,10 @@ pub struct FeatureParams {
     pub valleys: bool,
     /// Suggestive contours.
     pub suggestive: bool,
-    /// |κ| (per image height) a ridge or valley must exceed.
-    pub curvature_threshold: f32,
+    /// |κ| (per image height) a ridge must exceed.
+    pub ridge_threshold: f32,
+    /// |κ| (per image height) a valley must exceed.
+    pub valley_threshold: f32,
     /// How strongly n·v must curve across a suggestive contour (per image height²).
     pub suggestive_threshold: f32,
     /// How far (pixels) lines keep from silhouettes, creases and the background: the
@@ -37,12 +39,15 @@ pub struct FeatureParams {
 
 impl Default for FeatureParams {
     fn default() -> Self {
+        // The declared defaults (crate::settings), so each is stated once.
+        let l = crate::settings::LinesSettings::default();
         FeatureParams {
             ridges: false,
             valleys: false,
             suggestive: false,
-            curvature_threshold: 6.0,
-            suggestive_threshold: 60.0,
+            ridge_threshold: l.ridge_threshold,
+            valley_threshold: l.valley_threshold,
+            suggestive_threshold: l.suggestive_threshold,
             margin: 4.0,
         }
     }
@@ -76,17 +81,19 @@ impl FeatureParams {
 const ANISOTROPY: f32 = 0.2;
 
 /// One pixel of a field: the derivative `g` whose zero crossings are the lines, the
-/// direction it is taken along (axial, image axes, y down), and the kind a crossing there
-/// would be (`None` below the threshold, near outlines, or where no direction is followed).
+/// direction it is taken along (axial, image axes, y down), the kind a crossing there
+/// would be (`None` below the threshold, near outlines, or where no direction is followed)
+/// and its strength (a multiple of the kind's threshold, [`Polyline::strength`]).
 #[derive(Clone, Copy, Debug)]
 struct Texel {
     g: f32,
     dir: Vec2,
     kind: Option<LineKind>,
+    strength: f32,
 }
 
 /// A pixel where no line can cross.
-const NO_LINE: Texel = Texel { g: 0.0, dir: Vec2::ZERO, kind: None };
+const NO_LINE: Texel = Texel { g: 0.0, dir: Vec2::ZERO, kind: None, strength: 0.0 };
 
 /// A field: its texel at a pixel of the window (one where the interior mask holds, so its
 /// stencils stay inside), and whether its lines are maxima (ridges, valleys) or minima
@@ -103,8 +110,8 @@ pub fn extract(gb: &GBuffer, desc: &Descriptor, params: &FeatureParams, lines: &
     found.lines(lines, &|p| depth_at(gb, p))
 }
 
-/// A zero crossing of a field: its side id (see [`Segments`]), position and kind.
-pub(crate) type Crossing = (u32, Vec2, LineKind);
+/// A zero crossing of a field: its side id (see [`Segments`]), position, kind and strength.
+pub(crate) type Crossing = (u32, Vec2, LineKind, f32);
 
 /// The segments of feature lines joined in cells, with their ends' positions, in frame
 /// terms: side ids `2i` (between frame pixel `i` and its right neighbour) and `2i + 1` (its
@@ -133,6 +140,7 @@ impl Segments {
             self.at.binary_search_by_key(&(side, kind as u8), key).expect("a segment's ends are kept") as u32
         };
         let pos = |r: u32| self.at[r as usize].1;
+        let strength = |r: u32| self.at[r as usize].3;
         // Kinds chain independently: in parallel, gathered in `LineKind::ALL` order.
         use rayon::prelude::*;
         let per_kind: Vec<Vec<Polyline>> = LineKind::ALL
@@ -146,7 +154,7 @@ impl Segments {
                     .collect();
                 match edges.is_empty() {
                     true => vec![],
-                    false => chain_polylines(edges, &pos, depth, params, kind),
+                    false => chain_polylines(edges, (&pos, Some(&strength)), depth, params, kind),
                 }
             })
             .collect();
@@ -228,19 +236,22 @@ fn curvature_texel(desc: &Descriptor, p: &FeatureParams, (interior, w): (&[bool]
     let (a, b) = (ku.abs(), kv.abs());
     // Near an umbilic (a round cap, a sphere) the principal direction is arbitrary and
     // every direction crosses zero: no line there.
-    if a.max(b) < p.curvature_threshold || (a - b).abs() < ANISOTROPY * (a + b) {
+    if (a - b).abs() < ANISOTROPY * (a + b) {
         return NO_LINE;
     }
     // The principal curvature of larger magnitude, and its direction in image axes.
     let (k, dir) = if a >= b { (ku, Vec2::new(ux, -uy)) } else { (kv, Vec2::new(uy, ux)) };
-    let kind = match k > 0.0 {
-        true if p.valleys => LineKind::Valley,
-        false if p.ridges => LineKind::Ridge,
+    let (kind, threshold) = match k > 0.0 {
+        true if p.valleys => (LineKind::Valley, p.valley_threshold),
+        false if p.ridges => (LineKind::Ridge, p.ridge_threshold),
         _ => return NO_LINE,
     };
+    if a.max(b) < threshold {
+        return NO_LINE;
+    }
     let mag = |j: usize| desc.curv[j][0].abs().max(desc.curv[j][1].abs());
     let gradient = Vec2::new(0.5 * (mag(i + 1) - mag(i - 1)), 0.5 * (mag(i + w) - mag(i - w)));
-    Texel { g: gradient.dot(dir), dir, kind: Some(kind) }
+    Texel { g: gradient.dot(dir), dir, kind: Some(kind), strength: a.max(b) / threshold.max(1e-6) }
 }
 
 /// The suggestive-contour field at pixel `i` of a window `w` pixels wide, in (or of) a
@@ -261,12 +272,14 @@ fn suggestive_texel(
     let (xx, yy) = (nz(i + 1) - 2.0 * nz(i) + nz(i - 1), nz(i + w) - 2.0 * nz(i) + nz(i - w));
     let xy = 0.25 * (nz(i + w + 1) - nz(i + w - 1) - nz(i - w + 1) + nz(i - w - 1));
     let (mean, diff) = (0.5 * (xx + yy), (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt());
-    if (mean + diff) * height * height < p.suggestive_threshold {
+    let curving = (mean + diff) * height * height;
+    if curving < p.suggestive_threshold {
         return NO_LINE;
     }
     let dir = half_angle(Vec2::new(xx - yy, 2.0 * xy));
     let gradient = Vec2::new(0.5 * (nz(i + 1) - nz(i - 1)), 0.5 * (nz(i + w) - nz(i - w)));
-    Texel { g: gradient.dot(dir), dir, kind: Some(LineKind::Suggestive) }
+    let strength = curving / p.suggestive_threshold.max(1e-6);
+    Texel { g: gradient.dot(dir), dir, kind: Some(LineKind::Suggestive), strength }
 }
 
 /// The unit vector at half the angle of `doubled` (x ≥ 0, as `from_angle(atan2 / 2)` gives),
@@ -368,7 +381,8 @@ impl Scan {
                 );
                 let mut add = |into: &mut Vec<u32>, j: usize, step: Vec2, down: bool| {
                     if let Some((t, kind)) = crossing(f.maxima, texels[k], texels[j], step) {
-                        found.push((self.side((x, y), down), centre + step * t, kind));
+                        let strength = texels[k].strength + t * (texels[j].strength - texels[k].strength);
+                        found.push((self.side((x, y), down), centre + step * t, kind, strength));
                         found_at.push((k, down));
                         into[k] = found.len() as u32;
                     }

@@ -20,13 +20,26 @@ pub struct LineStyle {
     /// Width taper with depth, 0 to 1: the farthest line point is drawn `1 − taper` as wide
     /// as the nearest.
     pub taper: f32,
+    /// How far the width of a line with a strength `s` ([`Polyline::strength`]) follows it,
+    /// 0 to 1: the width is scaled by `1 − strength_width / s`.
+    pub strength_width: f32,
+    /// How far its opacity follows it, the same way.
+    pub strength_opacity: f32,
 }
 
 impl Default for LineStyle {
     fn default() -> Self {
         // The declared defaults (crate::settings), so each is stated once.
         let l = crate::settings::LinesSettings::default();
-        LineStyle { width: l.width, crease_width: 0.7, color: l.color.0, opacity: l.opacity, taper: l.taper }
+        LineStyle {
+            width: l.width,
+            crease_width: 0.7,
+            color: l.color.0,
+            opacity: l.opacity,
+            taper: l.taper,
+            strength_width: l.strength_width,
+            strength_opacity: l.strength_opacity,
+        }
     }
 }
 
@@ -35,6 +48,8 @@ impl LineStyle {
     pub fn check(&self) -> Result<()> {
         crate::settings::check_range("lines.width", self.width)?;
         crate::settings::check_range("lines.taper", self.taper)?;
+        crate::settings::check_range("lines.strength_width", self.strength_width)?;
+        crate::settings::check_range("lines.strength_opacity", self.strength_opacity)?;
         crate::settings::check_range("lines.opacity", self.opacity)
     }
 
@@ -48,32 +63,88 @@ impl LineStyle {
             LineKind::Ridge | LineKind::Suggestive => self.width * 0.45,
         }
     }
+
+    /// Whether `line`'s pen varies along it (with depth or strength).
+    fn varies(&self, line: &Polyline) -> bool {
+        let follows = self.strength_width > 0.0 || self.strength_opacity > 0.0;
+        self.taper > 0.0 || (follows && !line.strength.is_empty())
+    }
 }
 
-/// Per-segment widths of every line when tapering (None: one width per line).
-pub fn segment_widths(lines: &[Polyline], style: &LineStyle) -> Option<Vec<Vec<f32>>> {
-    if style.taper <= 0.0 {
-        return None;
+/// The width and opacity a stretch of line is drawn with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pen {
+    /// Stroke width, output pixels.
+    pub width: f32,
+    /// 0 to 1.
+    pub opacity: f32,
+}
+
+impl Pen {
+    /// The opacity as tiny-skia's 8-bit alpha.
+    fn alpha(&self) -> u8 {
+        (self.opacity * 255.0).round() as u8
     }
+}
+
+/// A stretch of a line drawn with one pen: the segments from vertex `from` to vertex `to`
+/// (for a closed line `to` may be its vertex count, standing for vertex 0 again).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run {
+    /// The first vertex.
+    pub from: usize,
+    /// The last vertex.
+    pub to: usize,
+    /// How it is drawn.
+    pub pen: Pen,
+}
+
+/// Steps a strength's effect on the pen is rounded to, so neighbouring segments share a
+/// pen and are drawn as one run (1/32 of the width or opacity).
+const STRENGTH_STEPS: f32 = 32.0;
+
+/// How each line is drawn: `None` where one pen draws the whole line (its closed loops
+/// stay closed paths), otherwise its runs, in order along it.
+pub fn runs(lines: &[Polyline], style: &LineStyle) -> Vec<Option<Vec<Run>>> {
+    // Taper maps the nearest to the farthest depth of all the lines' points.
     let all = lines.iter().flat_map(|l| l.depth.iter().copied()).filter(|d| *d > 0.0);
     let (near, far) = all.fold((f32::INFINITY, 0.0f32), |(a, b), d| (a.min(d), b.max(d)));
     let span = (far - near).max(1e-6);
-    Some(
-        lines
-            .iter()
-            .map(|l| {
-                let n = l.points.len();
-                let segs = if l.closed { n } else { n.saturating_sub(1) };
-                (0..segs)
-                    .map(|i| {
-                        let d = 0.5 * (l.depth[i] + l.depth[(i + 1) % n]);
-                        let t = ((d - near) / span).clamp(0.0, 1.0);
-                        style.width_of(l.kind) * (1.0 - style.taper * t)
-                    })
-                    .collect()
-            })
-            .collect(),
-    )
+    let follow = |weight: f32, s: f32| {
+        let f = 1.0 - weight / s.max(1.0);
+        (f * STRENGTH_STEPS).round() / STRENGTH_STEPS
+    };
+    let line_runs = |l: &Polyline| {
+        let n = l.points.len();
+        let segs = if l.closed { n } else { n.saturating_sub(1) };
+        let pen = |i: usize| {
+            let j = (i + 1) % n;
+            let t = ((0.5 * (l.depth[i] + l.depth[j]) - near) / span).clamp(0.0, 1.0);
+            let mut pen =
+                Pen { width: style.width_of(l.kind) * (1.0 - style.taper * t), opacity: style.opacity };
+            if let (Some(a), Some(b)) = (l.strength.get(i), l.strength.get(j)) {
+                let s = 0.5 * (a + b);
+                pen.width *= follow(style.strength_width, s);
+                pen.opacity *= follow(style.strength_opacity, s);
+            }
+            pen
+        };
+        let mut runs: Vec<Run> = vec![];
+        for i in 0..segs {
+            let pen = pen(i);
+            match runs.last_mut() {
+                Some(r) if r.pen == pen => r.to = i + 1,
+                _ => runs.push(Run { from: i, to: i + 1, pen }),
+            }
+        }
+        runs
+    };
+    lines.iter().map(|l| style.varies(l).then(|| line_runs(l))).collect()
+}
+
+/// The vertices of `run` along `line`.
+pub fn run_points(line: &Polyline, run: &Run) -> Vec<glam::Vec2> {
+    (run.from..=run.to).map(|k| line.points[k % line.points.len()]).collect()
 }
 
 /// A tiny-skia path of one polyline.
@@ -164,32 +235,110 @@ pub fn round_stroke(width: f32) -> Stroke {
 
 /// Draws `lines` over `img` (straight-alpha sRGB), in place.
 pub fn draw_over(img: &mut RgbaImage, lines: &[Polyline], style: &LineStyle) {
-    let mut paint = Paint { anti_alias: true, ..Default::default() };
-    let [r, g, b] = style.color;
-    paint.set_color_rgba8(r, g, b, (style.opacity * 255.0).round() as u8);
-    let widths = segment_widths(lines, style);
+    let runs = runs(lines, style);
     compose(img, |pixmap, band| {
-        for (k, line) in lines.iter().enumerate() {
-            match &widths {
-                // Tapered: every segment on its own; round caps hide the joins.
-                Some(widths) => {
-                    let n = line.points.len();
-                    for (i, w) in widths[k].iter().enumerate() {
-                        let seg = [line.points[i], line.points[(i + 1) % n]];
-                        if let Some(p) = band.touches(&seg, *w).then(|| path_of(&seg, false)).flatten() {
-                            pixmap.stroke_path(&p, &paint, &round_stroke(*w), band.transform, None);
-                        }
-                    }
-                }
+        for (line, runs) in lines.iter().zip(&runs) {
+            match runs {
+                Some(runs) => draw_runs(pixmap, band, line, runs, style.color),
                 None => {
-                    let width = style.width_of(line.kind);
-                    if let Some(p) = band.touches(&line.points, width).then(|| path(line)).flatten() {
-                        pixmap.stroke_path(&p, &paint, &round_stroke(width), band.transform, None);
+                    let pen = Pen { width: style.width_of(line.kind), opacity: style.opacity };
+                    if let Some(p) = band.touches(&line.points, pen.width).then(|| path(line)).flatten() {
+                        pixmap.stroke_path(
+                            &p,
+                            &paint(style.color, &pen),
+                            &round_stroke(pen.width),
+                            band.transform,
+                            None,
+                        );
                     }
                 }
             }
         }
     })
+}
+
+/// An anti-aliased paint of `color` at the pen's opacity.
+fn paint(color: [u8; 3], pen: &Pen) -> Paint<'static> {
+    let mut paint = Paint { anti_alias: true, ..Default::default() };
+    paint.set_color_rgba8(color[0], color[1], color[2], pen.alpha());
+    paint
+}
+
+/// The most pixels a layer of runs holds (16 MiB); a line larger than that is drawn in
+/// several layers.
+const LAYER_PIXELS: u64 = 1 << 22;
+
+/// Draws one line's runs onto a band. Round caps overlap where runs meet, and a
+/// semi-transparent stroke drawn over another there would darken a bead at every join: so
+/// the runs are drawn into a transparent layer, each replacing what lies under it (source
+/// blending), and the layer is laid over the band.
+fn draw_runs(pixmap: &mut Pixmap, band: Band, line: &Polyline, runs: &[Run], color: [u8; 3]) {
+    let (w, h) = (pixmap.width() as f32, pixmap.height() as f32);
+    // A run's box in the band's pixels, clipped to it: (x0, y0, x1, y1).
+    let bounds = |run: &Run| {
+        let pad = 0.5 * run.pen.width + 2.0;
+        let pts = run_points(line, run);
+        let (lo, hi) = pts
+            .iter()
+            .fold((glam::Vec2::INFINITY, glam::Vec2::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
+        let top = band.top;
+        [(lo.x - pad).max(0.0), (lo.y - top - pad).max(0.0), (hi.x + pad).min(w), (hi.y - top + pad).min(h)]
+    };
+    let area = |b: &[f32; 4]| ((b[2] - b[0]).max(0.0) as u64 + 1) * ((b[3] - b[1]).max(0.0) as u64 + 1);
+    let union = |a: [f32; 4], b: [f32; 4]| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])];
+    let mut group: Option<([f32; 4], Vec<&Run>)> = None;
+    for run in runs {
+        let b = bounds(run);
+        if b[2] <= b[0] || b[3] <= b[1] {
+            continue;
+        }
+        group = match group {
+            Some((g, mut members)) if area(&union(g, b)) <= LAYER_PIXELS => {
+                members.push(run);
+                Some((union(g, b), members))
+            }
+            other => {
+                if let Some((g, members)) = other {
+                    draw_layer(pixmap, band, line, (g, &members), color);
+                }
+                Some((b, vec![run]))
+            }
+        };
+    }
+    if let Some((g, members)) = group {
+        draw_layer(pixmap, band, line, (g, &members), color);
+    }
+}
+
+/// Draws `runs` of `line` into a layer covering `bounds` (band pixels) and lays it over
+/// the band.
+fn draw_layer(
+    pixmap: &mut Pixmap,
+    band: Band,
+    line: &Polyline,
+    (bounds, runs): ([f32; 4], &[&Run]),
+    color: [u8; 3],
+) {
+    let (x0, y0) = (bounds[0].floor() as i32, bounds[1].floor() as i32);
+    let (x1, y1) = (bounds[2].ceil() as i32, bounds[3].ceil() as i32);
+    let Some(mut layer) = Pixmap::new((x1 - x0).max(1) as u32, (y1 - y0).max(1) as u32) else { return };
+    let transform = band.transform.post_translate(-x0 as f32, -y0 as f32);
+    // A pen of no width would be tiny-skia's hairline.
+    for run in runs.iter().filter(|r| r.pen.width > 0.0 && r.pen.alpha() > 0) {
+        let mut paint = paint(color, &run.pen);
+        paint.blend_mode = tiny_skia::BlendMode::Source;
+        if let Some(p) = path_of(&run_points(line, run), false) {
+            layer.stroke_path(&p, &paint, &round_stroke(run.pen.width), transform, None);
+        }
+    }
+    pixmap.draw_pixmap(
+        x0,
+        y0,
+        layer.as_ref(),
+        &tiny_skia::PixmapPaint::default(),
+        Transform::identity(),
+        None,
+    );
 }
 
 /// Straight-alpha RGBA8 to tiny-skia's premultiplied.
@@ -267,6 +416,7 @@ mod tests {
             points,
             closed,
             kind: LineKind::Silhouette,
+            strength: vec![],
         };
         let lines = vec![
             line(spiral, false),
@@ -306,7 +456,13 @@ mod tests {
     fn a_picture_of_one_band_is_drawn_as_before() {
         let img = RgbaImage::from_fn(200, 150, |x, y| image::Rgba([x as u8, y as u8, 90, (y + 40) as u8]));
         let points = vec![Vec2::new(10.3, 140.7), Vec2::new(190.1, 20.2), Vec2::new(40.5, 80.9)];
-        let lines = [Polyline { depth: vec![1.0; 3], points, closed: true, kind: LineKind::Crease }];
+        let lines = [Polyline {
+            depth: vec![1.0; 3],
+            points,
+            closed: true,
+            kind: LineKind::Crease,
+            strength: vec![],
+        }];
         let style = LineStyle::default();
         let mut banded = img.clone();
         draw_over(&mut banded, &lines, &style);

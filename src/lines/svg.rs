@@ -32,7 +32,7 @@ pub fn document(
     }
     s.push_str(more);
     let [r, g, b] = style.color;
-    let widths = super::stroke::segment_widths(lines, style);
+    let runs = super::stroke::runs(lines, style);
     for kind in LineKind::ALL {
         if !lines.iter().any(|l| l.kind == kind) && !matches!(kind, LineKind::Silhouette | LineKind::Crease) {
             continue;
@@ -44,18 +44,18 @@ pub fn document(
             style.opacity,
             style.width_of(kind)
         );
-        for (k, line) in lines.iter().enumerate().filter(|(_, l)| l.kind == kind) {
-            match &widths {
-                // Tapered strokes: one path per segment with its own width, as in the raster.
-                Some(widths) => {
-                    let n = line.points.len();
-                    for (i, w) in widths[k].iter().enumerate() {
-                        let (a, b) = (line.points[i], line.points[(i + 1) % n]);
-                        let _ = writeln!(
-                            s,
-                            r#"    <path d="M{:.2} {:.2} L{:.2} {:.2}" stroke-width="{w:.2}"/>"#,
-                            a.x, a.y, b.x, b.y
-                        );
+        for (line, runs) in lines.iter().zip(&runs).filter(|(l, _)| l.kind == kind) {
+            match runs {
+                // A pen that varies along the line: one path per run with its own width and
+                // opacity, as in the raster.
+                Some(runs) => {
+                    for run in runs.iter().filter(|r| r.pen.width > 0.0 && r.pen.opacity > 0.0) {
+                        let d = points_data(&super::stroke::run_points(line, run), false);
+                        let _ = write!(s, r#"    <path d="{d}" stroke-width="{:.2}""#, run.pen.width);
+                        if run.pen.opacity != style.opacity {
+                            let _ = write!(s, r#" stroke-opacity="{:.3}""#, run.pen.opacity);
+                        }
+                        let _ = writeln!(s, "/>");
                     }
                 }
                 None => {

@@ -208,12 +208,15 @@ settings! {
     /// Silhouette and crease lines.
     lines: LinesSettings {
         enabled: LineKinds = LineKinds::NONE; "lines", "Stroke lines over the picture: --lines (silhouettes and creases) or --lines=KINDS from silhouettes,creases,ridges,valleys,suggestive";
-        ridge_threshold: f32 = 6.0, 0 ..= 1e6; "line-ridge-threshold", "|κ| (per image height) a ridge or valley must exceed";
+        ridge_threshold: f32 = 6.0, 0 ..= 1e6; "line-ridge-threshold", "|κ| (per image height) a ridge must exceed";
+        valley_threshold: f32 = 6.0, 0 ..= 1e6; "line-valley-threshold", "|κ| (per image height) a valley must exceed";
         suggestive_threshold: f32 = 60.0, 0 ..= 1e9; "line-suggestive-threshold", "How sharply n·v must curve across a suggestive contour (per image height²)";
         width: f32 = 1.6, 0.01 ..= 100; "line-width", "Silhouette line width in pixels (creases are 0.7 of it)";
         color: Rgb8 = Rgb8([0, 0, 0]); "line-color", "Line colour: #rrggbb, white or black";
         opacity: f32 = 1.0, 0 ..= 1; "line-opacity", "Line opacity, 0 to 1";
         taper: f32 = 0.0, 0 ..= 1; "line-taper", "Taper line width with depth, 0 to 1 (the farthest lines get 1 - taper of the width)";
+        strength_width: f32 = 0.0, 0 ..= 1; "line-strength-width", "How far ridge, valley and suggestive-contour widths follow their strength (|κ| over its threshold), 0 to 1: at 1 a line is drawn 1 - threshold/|κ| as wide";
+        strength_opacity: f32 = 0.0, 0 ..= 1; "line-strength-opacity", "How far their opacity follows it, 0 to 1, the same way: weak lines fade out";
         crease_angle: f32 = 40.0, 0 ..= 180; "line-crease-angle", "Normals turning by more than this (degrees) between pixels draw a crease line";
     }
     /// The curvature illustration.
@@ -399,7 +402,8 @@ impl Settings {
                 kinds: if l.enabled.is_empty() { LineKinds::OUTLINE } else { l.enabled },
                 params: LineParams { crease_angle: l.crease_angle, ..Default::default() },
                 features: FeatureParams {
-                    curvature_threshold: l.ridge_threshold,
+                    ridge_threshold: l.ridge_threshold,
+                    valley_threshold: l.valley_threshold,
                     suggestive_threshold: l.suggestive_threshold,
                     ..Default::default()
                 },
@@ -408,6 +412,8 @@ impl Settings {
                     color: l.color.0,
                     opacity: l.opacity,
                     taper: l.taper,
+                    strength_width: l.strength_width,
+                    strength_opacity: l.strength_opacity,
                     ..Default::default()
                 },
                 svg,
