@@ -147,16 +147,40 @@ impl GpuGBuffer {
         out
     }
 
+    /// The `w` x `h` pixels from (`x`, `y`) as a G-buffer of their own (copied on the
+    /// device, bit for bit).
+    pub fn cropped(&self, gpu: &Gpu, (x, y): (u32, u32), (w, h): (u32, u32)) -> Self {
+        let out = Self::create(gpu, w, h, self.footprint);
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        for (from, to) in [(&self.texture, &out.texture), (&self.albedo, &out.albedo)] {
+            enc.copy_texture_to_texture(
+                wgpu::TexelCopyTextureInfo { origin: wgpu::Origin3d { x, y, z: 0 }, ..from.as_image_copy() },
+                to.as_image_copy(),
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            );
+        }
+        gpu.queue.submit([enc.finish()]);
+        out
+    }
+
     /// Reads the G-buffer back.
     pub fn download(&self, gpu: &Gpu) -> Result<GBuffer> {
-        let bytes = readback::read_texture(gpu, &self.texture, compute::TEXEL_BYTES as u32)?;
         let albedo: Vec<half::f16> =
             bytemuck::pod_collect_to_vec(&readback::read_texture(gpu, &self.albedo, 8)?);
+        Ok(GBuffer {
+            albedo: albedo.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(f32::from)).collect(),
+            ..self.download_surface(gpu)?
+        })
+    }
+
+    /// Reads back the normals and depths only, with no albedo: what the descriptor reads.
+    pub fn download_surface(&self, gpu: &Gpu) -> Result<GBuffer> {
+        let bytes = readback::read_texture(gpu, &self.texture, compute::TEXEL_BYTES as u32)?;
         Ok(GBuffer {
             width: self.width(),
             height: self.height(),
             texels: bytemuck::pod_collect_to_vec(&bytes),
-            albedo: albedo.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(f32::from)).collect(),
+            albedo: vec![],
             footprint: self.footprint,
         })
     }

@@ -142,6 +142,17 @@ impl Plan {
         Plan { output, supersample, halo, tiles }
     }
 
+    /// The same cores and regions with windows grown by `halo` frame pixels instead,
+    /// rounded as [`Plan::new`] rounds it for windows that start on multiples of `align`.
+    pub fn with_halo(&self, halo: u32, align: u32) -> Plan {
+        let k = self.supersample;
+        let halo = halo.next_multiple_of(2 * k * align / gcd(2 * k, align));
+        let frame = (self.output.0 * k, self.output.1 * k);
+        let tiles =
+            self.tiles.iter().map(|t| Tile { window: t.region.scaled(k).grown(halo, frame), ..*t }).collect();
+        Plan { halo, tiles, ..*self }
+    }
+
     /// Whether the frame is cut at all.
     pub fn is_whole(&self) -> bool {
         self.tiles.len() == 1

@@ -99,6 +99,8 @@ fn every_preset_in_64_pixel_tiles_is_the_frame_in_one_piece() {
         let cases = [
             (Verb::Curvature, preset("curvature", Verb::Curvature)),
             (Verb::Curvature, preset("hatch", Verb::Curvature)),
+            // The streaks read 8k + 2 pixels around the core: the view's region is grown so.
+            (Verb::Curvature, preset("directions", Verb::Curvature)),
             (Verb::Lines, preset("technical", Verb::Lines)),
             (Verb::Render, gpu),
             (Verb::Render, gpu_rays),
@@ -204,9 +206,11 @@ fn a_spheres_outline_cut_by_four_tiles_is_one_closed_path_of_two_pi_r() {
 fn a_halo_shorter_than_the_diffusion_is_within_one_level_exact_or_in_a_pyramid() {
     // At scale 0.03 a 200-pixel-tall frame (supersampled twice) runs 288 iterations, and the
     // halo stops at 7 standard deviations (84 pixels): the kernel beyond weighs 2e-11. The
-    // pyramid (the default beyond 64 steps) runs 71 steps on 2x2 cells, its halo stops at 5
-    // of their standard deviations, and its windows start on even pixels of the frame; at
-    // scale 0.06 it runs 4x4 cells, on windows that start on multiples of 4.
+    // pyramid (the default beyond 64 steps) runs 71 steps on 2x2 cells, and its windows
+    // start on even pixels of the frame; at scale 0.06 it runs 4x4 cells, on windows that
+    // start on multiples of 4. On the device its halo stops at 5 of the coarse steps'
+    // standard deviations; on the host the frame's coarsest level is made and diffused
+    // first, and the tiles, coming back down from it, are the frame bit for bit.
     let cases = [
         (DiffusionMode::Exact, 0.03, None),
         (DiffusionMode::Auto, 0.03, Some(1)),
@@ -230,6 +234,9 @@ fn a_halo_shorter_than_the_diffusion_is_within_one_level_exact_or_in_a_pyramid()
                 .max()
                 .unwrap();
             assert!(most <= 1, "{} {mode:?} at {scale}: tiles differ by {most} levels", common::name(e));
+            if levels.is_some() && view.device.resolve(e) == lightwarp::pipeline::AnalysisDevice::Cpu {
+                assert!(whole == tiled, "{} at {scale}: the pyramid's tiles differ", common::name(e));
+            }
         }
     }
 }

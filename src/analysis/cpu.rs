@@ -6,6 +6,7 @@ use super::{AnalysisParams, Descriptor, Pyramid, Uniforms, SMOOTH_STEPS};
 use crate::error::Result;
 use crate::gbuffer::GBuffer;
 use crate::math::smoothstep;
+use crate::tiles::Rect;
 use rayon::prelude::*;
 
 /// Runs the whole descriptor on the CPU.
@@ -143,33 +144,46 @@ impl Level {
         let mut next = self.g.clone();
         for _ in 0..steps {
             let level = &self;
-            next.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| {
-                for (x, o) in row.iter_mut().enumerate() {
-                    *o = level.stepped(x as isize, y as isize);
-                }
-            });
+            next.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| level.stepped_row(y, row));
             std::mem::swap(&mut self.g, &mut next);
         }
         self
     }
 
-    /// One step of the cell at (x, y).
-    fn stepped(&self, x: isize, y: isize) -> [f32; 2] {
-        let gp = self.g[y as usize * self.w + x as usize];
-        let (mut sum, mut open) = ([0.0f32; 2], 0.0f32);
-        for (dx, dy) in NEIGHBOURS {
-            let k = self.link(x, y, dx, dy);
-            if k > 0.0 {
-                let q = self.g[self.at(x + dx, y + dy).expect("a linked cell")];
-                sum = [sum[0] + k * (q[0] - gp[0]), sum[1] + k * (q[1] - gp[1])];
-                open += k;
+    /// One step of row `y` into `out`: per cell, the flux through its links in the
+    /// shaders' order (left, right, up, down; a link is the left or upper cell's).
+    fn stepped_row(&self, y: usize, out: &mut [[f32; 2]]) {
+        let (w, row) = (self.w, y * self.w);
+        for (x, o) in out.iter_mut().enumerate() {
+            let i = row + x;
+            let gp = self.g[i];
+            let (mut sum, mut open) = ([0.0f32; 2], 0.0f32);
+            let mut flux = |k: f32, j: usize| {
+                if k > 0.0 {
+                    let q = self.g[j];
+                    sum = [sum[0] + k * (q[0] - gp[0]), sum[1] + k * (q[1] - gp[1])];
+                    open += k;
+                }
+            };
+            if x > 0 {
+                flux(self.links[i - 1][0], i - 1);
             }
+            if x + 1 < w {
+                flux(self.links[i][0], i + 1);
+            }
+            if y > 0 {
+                flux(self.links[i - w][1], i - w);
+            }
+            if y + 1 < self.h {
+                flux(self.links[i][1], i + w);
+            }
+            *o = if open <= 0.0 {
+                gp
+            } else {
+                let rate = 0.25 / self.mass[i].max(0.25 * open);
+                [gp[0] + rate * sum[0], gp[1] + rate * sum[1]]
+            };
         }
-        if open <= 0.0 {
-            return gp;
-        }
-        let rate = 0.25 / self.mass[y as usize * self.w + x as usize].max(0.25 * open);
-        [gp[0] + rate * sum[0], gp[1] + rate * sum[1]]
     }
 
     /// Which of the 2x2 cells at (x, y) (even) the coarser cell stands for: of the groups
@@ -330,16 +344,124 @@ impl Level {
 /// The diffusion coarse to fine: coarsen `p.levels` times, diffuse the coarsest, then
 /// interpolate and smooth level by level back to full resolution.
 fn coarse_to_fine(full: Level, p: Pyramid) -> Level {
+    let (levels, coarsest) = coarsened(full, p);
+    back_down(levels, coarsest.diffused(p.coarse_steps))
+}
+
+/// The finer levels of a pyramid (full resolution first, each marked with the members
+/// its coarser cells stand for), and its coarsest level, not diffused.
+fn coarsened(full: Level, p: Pyramid) -> (Vec<Level>, Level) {
     let mut levels = vec![full];
     for _ in 0..p.levels {
         let next = levels.last_mut().expect("one level").coarsened();
         levels.push(next);
     }
-    let mut coarse = levels.pop().expect("the coarsest level").diffused(p.coarse_steps);
+    let coarsest = levels.pop().expect("the coarsest level");
+    (levels, coarsest)
+}
+
+/// The pyramid's way back up from its diffused coarsest level `coarse`: each finer level
+/// interpolated and smoothed.
+fn back_down(mut levels: Vec<Level>, mut coarse: Level) -> Level {
     while let Some(level) = levels.pop() {
         coarse = level.prolonged(&coarse).diffused(SMOOTH_STEPS);
     }
     coarse
+}
+
+/// A frame's coarsest pyramid level, made from the windows of its tiles before any tile is
+/// finished ([`Coarse::add`]) and then diffused frame-wide ([`Coarse::diffused`]); tiles
+/// then come back down from it ([`descriptor_from`]) with halos of a few cells instead of
+/// the coarse steps' reach (ARCHITECTURE.md, "Tiles of a pyramid").
+pub struct Coarse {
+    level: Level,
+    pyramid: Pyramid,
+}
+
+impl Coarse {
+    /// An empty coarsest level of a `width` x `height` frame.
+    pub fn new((width, height): (u32, u32), pyramid: Pyramid) -> Coarse {
+        let cell = pyramid.cell();
+        let (w, h) = (width.div_ceil(cell) as usize, height.div_ceil(cell) as usize);
+        let level = Level {
+            w,
+            h,
+            g: vec![[0.0; 2]; w * h],
+            links: vec![[0.0; 2]; w * h],
+            mass: vec![0.0; w * h],
+            member: Vec::new(),
+        };
+        Coarse { level, pyramid }
+    }
+
+    /// Adds the cells whose first pixel lies in `core` from `gb`, the `window` of the frame
+    /// (starting on a multiple of the cell and reaching a cell and the edge stencil beyond
+    /// `core`, [`Coarse::margin`]).
+    pub fn add(&mut self, gb: &GBuffer, params: &AnalysisParams, (window, core): (Rect, Rect)) -> Result<()> {
+        let cell = self.pyramid.cell();
+        debug_assert!(window.x % cell == 0 && window.y % cell == 0);
+        let u = params.uniforms(gb.width, gb.height, gb.footprint, false);
+        let (edges_buf, g0) = edges(gb, &u, None);
+        let (_, part) =
+            coarsened(Level::full(gb.width as usize, gb.height as usize, &edges_buf, g0), self.pyramid);
+        let cells = |from: u32, len: u32| from.div_ceil(cell)..(from + len).div_ceil(cell);
+        let (xs, ys) = (cells(core.x, core.w), cells(core.y, core.h));
+        let (ox, oy) = ((window.x / cell) as usize, (window.y / cell) as usize);
+        for cy in ys.map(|y| y as usize) {
+            for cx in xs.clone().map(|x| x as usize) {
+                let (to, from) = (cy * self.level.w + cx, (cy - oy) * part.w + cx - ox);
+                self.level.g[to] = part.g[from];
+                self.level.links[to] = part.links[from];
+                self.level.mass[to] = part.mass[from];
+            }
+        }
+        Ok(())
+    }
+
+    /// How far beyond a core (frame pixels) a window must reach for [`Coarse::add`]: a
+    /// cell's links read its right and lower neighbours' children, and the conductance of
+    /// a pixel beyond them reads its own neighbours.
+    pub fn margin(pyramid: Pyramid) -> u32 {
+        pyramid.cell() + 2
+    }
+
+    /// The level after the pyramid's coarse steps.
+    pub fn diffused(self) -> Coarse {
+        let steps = self.pyramid.coarse_steps;
+        Coarse { level: self.level.diffused(steps), ..self }
+    }
+
+    /// The cells of `window` (frame pixels, starting on a multiple of the cell) into
+    /// `part`, that window's coarsest level.
+    fn fill(&self, part: &mut Level, window: Rect) {
+        let cell = self.pyramid.cell() as usize;
+        let (ox, oy) = (window.x as usize / cell, window.y as usize / cell);
+        for y in 0..part.h {
+            for x in 0..part.w {
+                let (to, from) = (y * part.w + x, (y + oy) * self.level.w + x + ox);
+                part.g[to] = self.level.g[from];
+                part.links[to] = self.level.links[from];
+                part.mass[to] = self.level.mass[from];
+            }
+        }
+    }
+}
+
+/// [`descriptor`] of a tile's window whose frame's coarsest level, diffused, is `coarse`:
+/// the window is coarsened as the frame is, its coarsest cells are replaced by the frame's,
+/// and the pyramid comes back down; its pixels farther than [`Pyramid::fine_reach`] from
+/// the window's border are the whole frame's, bit for bit.
+pub fn descriptor_from(gb: &GBuffer, params: &AnalysisParams, coarse: &Coarse) -> Result<Descriptor> {
+    params.check()?;
+    let window = params.window.map_or(Rect::whole(gb.width, gb.height), |w| w.rect);
+    let u = params.uniforms(gb.width, gb.height, gb.footprint, false);
+    let (edges_buf, g0) = edges(gb, &u, None);
+    let (w, h) = (gb.width as usize, gb.height as usize);
+    let (levels, mut coarsest) = coarsened(Level::full(w, h, &edges_buf, g0), coarse.pyramid);
+    coarse.fill(&mut coarsest, window);
+    let g = back_down(levels, coarsest).g;
+    let curv = hessian(&u, &edges_buf, &g);
+    Ok(Descriptor { width: gb.width, height: gb.height, edges: edges_buf, g, curv })
 }
 
 /// One row of one diffusion step; neighbours outside the image have c = 0 (no flux).

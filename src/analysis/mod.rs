@@ -162,6 +162,14 @@ impl Pyramid {
         let coarse = (5.0 * (self.coarse_steps as f32 / 2.0).sqrt()).ceil() as u32;
         self.cell() * (coarse.min(self.coarse_steps) + SMOOTH_STEPS + 3)
     }
+
+    /// How far (pixels) a value reaches back into g0 once the coarsest level is given (the
+    /// frame's, diffused: [`cpu::Coarse`]): at every finer level its smoothing, its
+    /// interpolation's neighbour cell and the coarsening's own cell, and the coarsest
+    /// level's interpolation and cell.
+    pub fn fine_reach(&self) -> u32 {
+        (self.cell() - 1) * (SMOOTH_STEPS + 3) + 2 * self.cell()
+    }
 }
 
 /// The uniform block shared by the analysis shaders (`Params` in analysis_common.wgsl).

@@ -588,18 +588,48 @@ impl ViewSpec {
         Ok(out)
     }
 
-    /// G-buffer and descriptor of `window` of `part`'s frame.
-    fn analyse(&self, engine: &Engine, part: &Part, window: Rect, timings: &mut Timings) -> Result<Analysed> {
-        let (gpu_gb, gb) = self.gbuffer(engine, part, window, timings)?;
+    /// The normals and depths of `window` of `part`'s frame on the host, with no albedo:
+    /// what the descriptor reads.
+    fn surface(&self, engine: &Engine, part: &Part, window: Rect, timings: &mut Timings) -> Result<GBuffer> {
+        let t = std::time::Instant::now();
+        let gb = match part.subject {
+            Subject::Mesh(prepared) => {
+                engine.gbuffer_window(&prepared.mesh, &part.camera, window)?.download_surface(&engine.gpu)?
+            }
+            Subject::Image(image) => image.gbuffer_window(part.scale, window),
+        };
+        timings.add("gbuffer", t);
+        Ok(gb)
+    }
+
+    /// The analysis parameters of `window` of `part`'s frame.
+    fn window_params(&self, part: &Part, window: Rect) -> AnalysisParams {
         let frame = (part.camera.width, part.camera.height);
-        let params = AnalysisParams {
+        AnalysisParams {
             window: (window != Rect::whole(frame.0, frame.1)).then_some(FrameWindow { frame, rect: window }),
             ..self.analysis.clone()
-        };
+        }
+    }
+
+    /// G-buffer and descriptor of `window` of `part`'s frame; `coarse`, the frame's
+    /// coarsest pyramid level where its tiles take it from the frame.
+    fn analyse(
+        &self,
+        engine: &Engine,
+        part: &Part,
+        window: Rect,
+        timings: &mut Timings,
+        coarse: Option<&cpu::Coarse>,
+    ) -> Result<Analysed> {
+        let (gpu_gb, gb) = self.gbuffer(engine, part, window, timings)?;
+        let params = self.window_params(part, window);
         let t = std::time::Instant::now();
         let (desc, curv) = match self.device.resolve(engine) {
             AnalysisDevice::Cpu => {
-                let desc = cpu::descriptor(&gb, &params)?;
+                let desc = match coarse {
+                    Some(coarse) => cpu::descriptor_from(&gb, &params, coarse)?,
+                    None => cpu::descriptor(&gb, &params)?,
+                };
                 let curv = GpuDescriptor::upload_curv(&engine.gpu, &desc);
                 (desc, curv)
             }
@@ -779,7 +809,7 @@ fn curvature_of(
         let bytes = v.size.0 as u64 * v.size.1 as u64 * RAW_BYTES_PER_PIXEL;
         crate::files::check_budget(v.size, bytes, "the raw channels")?;
     }
-    let plan = v.plan(engine, k, v.halo(k, extras, curvature::reach(&style, k)), 0)?;
+    let plan = v.plan(engine, k, v.halo(engine, k, extras, curvature::reach(&style, k)), 0)?;
     // Hatching follows the whole frame's field: tiles gather it (where the frame is cut).
     let frame_size = (v.size.0 * k, v.size.1 * k);
     let mut hatch = match (curvature::hatching(&style), plan.is_whole()) {
@@ -792,7 +822,9 @@ fn curvature_of(
     };
     let mut picture = RgbaImage::new(v.size.0, v.size.1);
     let mut decor = Decor { hatching: vec![], legend: curvature::legend(&style, v.size) };
-    let lines = v.each_tile(engine, subject, (&plan, extras), &mut timings, |tile, a, t| {
+    // The view costs little beside the analysis: it runs on the whole window rather than
+    // on a copy of its part.
+    let lines = v.each_tile(engine, subject, (&plan, extras, false), &mut timings, |tile, a, t| {
         let window = t.time("view", || {
             view::downsample(&curvature::render(&a.desc, &a.gb, &style, (k, (a.window.x, a.window.y))), k)
         });
@@ -1098,13 +1130,15 @@ fn render_in_rows(
     let subject = v.prepare(engine, job.color)?;
     let k = v.supersample;
     let mut timings = Timings::default();
-    let plan = v.plan(engine, k, v.halo(k, extras, 0), job.quantize.as_ref().map_or(0, |q| q.reach()))?;
+    let plan =
+        v.plan(engine, k, v.halo(engine, k, extras, 0), job.quantize.as_ref().map_or(0, |q| q.reach()))?;
     let (w, h) = v.size;
     let mut picture = if paint { RgbaImage::new(w, h) } else { RgbaImage::new(0, 0) };
     let mut unwarped = job.compare.then(|| RgbaImage::new(w, h));
     let occluded = job.occluded();
     let mut band: Option<RadianceRows> = None;
-    let lines = v.each_tile(engine, &subject, (&plan, extras), &mut timings, |tile, a, t| {
+    // Everything after the analysis reads no farther than quantization's region.
+    let lines = v.each_tile(engine, &subject, (&plan, extras, true), &mut timings, |tile, a, t| {
         let ao = t.time("occlusion", || job.occlusion(engine, &subject, a, (k, job.alpha)))?;
         let shade = |alpha: f32, gamma: f32, ao: Option<&Occluded>| -> Result<Vec<[f32; 4]>> {
             if job.trace.is_some() {
@@ -1311,8 +1345,8 @@ pub fn lines_frame(engine: &Engine, v: &ViewSpec) -> Result<Frame> {
     let k = v.supersample;
     let extras = Extras { lines: true, ..Default::default() };
     let lines = if v.lines_need_descriptor() {
-        let plan = v.plan(engine, k, v.halo(k, extras, 0), 0)?;
-        v.each_tile(engine, &subject, (&plan, extras), &mut timings, |_, _, _| Ok(()))?
+        let plan = v.plan(engine, k, v.halo(engine, k, extras, 0), 0)?;
+        v.each_tile(engine, &subject, (&plan, extras, false), &mut timings, |_, _, _| Ok(()))?
     } else {
         // Silhouettes and creases need the G-buffer alone.
         let plan = v.plan(engine, k, v.line_params().reach(), 0)?;

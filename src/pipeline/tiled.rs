@@ -1,8 +1,8 @@
 //! Frames in tiles ([`crate::tiles`]): how a view's frame is cut, and the loop that analyses
 //! each tile's window and hands it to the verb.
 
-use super::{Analysed, Extras, Subject, Timings, ViewSpec};
-use crate::analysis::Descriptor;
+use super::{Analysed, AnalysisDevice, Extras, Part, Subject, Timings, ViewSpec};
+use crate::analysis::{cpu, Descriptor, Pyramid};
 use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
 use crate::export;
@@ -27,25 +27,65 @@ const RAW_TILE_BYTES_PER_PIXEL: u64 = 116;
 
 impl ViewSpec {
     /// How far, in pixels of the frame at `scale`, a pixel of the descriptor reaches back
-    /// into the G-buffer.
-    pub(super) fn analysis_reach(&self, scale: u32) -> u32 {
-        self.analysis.reach(self.size.1 * scale)
+    /// into the G-buffer: with a frame-wide coarse level first, only the pyramid's way down.
+    pub(super) fn analysis_reach(&self, engine: &Engine, scale: u32) -> u32 {
+        match self.coarse_first(engine, self.size.1 * scale) {
+            Some(p) => 2 + p.fine_reach(),
+            None => self.analysis.reach(self.size.1 * scale),
+        }
+    }
+
+    /// The pyramid whose coarsest level a tiled frame `height` pixels tall makes frame-wide
+    /// before its tiles, if any: when the host's twin runs the analysis (the device's
+    /// passes take each window's pyramid whole, with the coarse steps' reach as halo).
+    fn coarse_first(&self, engine: &Engine, height: u32) -> Option<Pyramid> {
+        let on_host = matches!(self.device.resolve(engine), AnalysisDevice::Cpu);
+        on_host.then(|| self.analysis.pyramid_for(height)).flatten()
+    }
+
+    /// The frame's coarsest level, diffused, where the tiles of `plan` take it from the
+    /// frame ([`ViewSpec::coarse_first`]): every tile's core coarsened from a window that
+    /// reaches a cell beyond it ([`cpu::Coarse`]).
+    fn coarse_level(
+        &self,
+        engine: &Engine,
+        part: &Part,
+        plan: &Plan,
+        timings: &mut Timings,
+    ) -> Result<Option<cpu::Coarse>> {
+        let k = plan.supersample;
+        let Some(p) = self.coarse_first(engine, plan.output.1 * k).filter(|_| !plan.is_whole()) else {
+            return Ok(None);
+        };
+        let mut coarse = cpu::Coarse::new((plan.output.0 * k, plan.output.1 * k), p);
+        let (mut total, cells) = (Timings::default(), plan.with_halo(cpu::Coarse::margin(p), p.cell()));
+        for tile in &cells.tiles {
+            let mut t = Timings::default();
+            let gb = self.surface(engine, part, tile.window, &mut t)?;
+            let params = self.window_params(part, tile.window);
+            t.time("coarsening", || coarse.add(&gb, &params, (tile.window, tile.core.scaled(k))))?;
+            total.accumulate(t);
+        }
+        let coarse = total.time("coarsening", || coarse.diffused());
+        timings.0.extend(total.0);
+        Ok(Some(coarse))
     }
 
     /// The halo (frame pixels at `scale`) of a frame whose view reads `view_reach` pixels
     /// around each pixel of the descriptor: the descriptor's reach plus the view's, or the
     /// lines' when they need more.
-    pub(super) fn halo(&self, scale: u32, extras: Extras, view_reach: u32) -> u32 {
+    pub(super) fn halo(&self, engine: &Engine, scale: u32, extras: Extras, view_reach: u32) -> u32 {
+        let analysis_reach = self.analysis_reach(engine, scale);
         if !self.finds_lines(extras) {
-            return self.analysis_reach(scale) + view_reach;
+            return analysis_reach + view_reach;
         }
         let (params, features) = (self.line_params(), self.feature_params(self.size.1 * scale));
         if !features.any() {
-            return (self.analysis_reach(scale) + view_reach).max(params.reach());
+            return (analysis_reach + view_reach).max(params.reach());
         }
         // Feature lines read the descriptor two pixels beyond their cells.
         let reach = features.reach().max(params.depth_reach() + 3);
-        (self.analysis_reach(scale) + view_reach.max(2)).max(reach)
+        (analysis_reach + view_reach.max(2)).max(reach)
     }
 
     /// How the frame at `scale` times the output size is cut: whole when it fits one pass
@@ -87,12 +127,14 @@ impl ViewSpec {
 
     /// Analyses the window of every tile of `plan` in turn and hands it to `each`; returns
     /// the lines the view draws or `extras` asks for (silhouettes and creases stitched
-    /// across tiles).
+    /// across tiles). With `region_only`, `each` reads no farther than the tile's region
+    /// and gets only that part of the window ([`Analysed::region`]): the halo that only the
+    /// analysis needed is dropped first.
     pub(super) fn each_tile(
         &self,
         engine: &Engine,
         subject: &Subject,
-        (plan, extras): (&Plan, Extras),
+        (plan, extras, region_only): (&Plan, Extras, bool),
         timings: &mut Timings,
         mut each: impl FnMut(&Tile, &Analysed, &mut Timings) -> Result<()>,
     ) -> Result<Vec<Polyline>> {
@@ -103,9 +145,10 @@ impl ViewSpec {
         let outline = self.wants_outlines();
         let (mut total, mut lines) = (Timings::default(), vec![]);
         let part = self.part(subject, plan.supersample)?;
+        let coarse = self.coarse_level(engine, &part, plan, timings)?;
         for tile in &plan.tiles {
             let mut t = Timings::default();
-            let a = self.analyse(engine, &part, tile.window, &mut t)?;
+            let a = self.analyse(engine, &part, tile.window, &mut t, coarse.as_ref())?;
             let core = tile.core.scaled(plan.supersample);
             match &mut stitch {
                 Some(s) => t.time("lines", || {
@@ -119,6 +162,14 @@ impl ViewSpec {
                 None if wants_lines => lines = t.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
                 None => {}
             }
+            let region = tile.region.scaled(plan.supersample);
+            let a = match region_only.then(|| a.region(engine, region)).flatten() {
+                Some(part) => {
+                    drop(a);
+                    part
+                }
+                None => a,
+            };
             each(tile, &a, &mut t)?;
             total.accumulate(t);
         }
@@ -137,9 +188,9 @@ impl ViewSpec {
         subject: &Subject,
         timings: &mut Timings,
     ) -> Result<(GBuffer, Descriptor)> {
-        let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
+        let plan = self.plan(engine, 1, self.analysis_reach(engine, 1), 0)?;
         let mut out = Assembled::new(self.size, (0, 0));
-        self.each_tile(engine, subject, (&plan, Extras::default()), timings, |tile, a, _| {
+        self.each_tile(engine, subject, (&plan, Extras::default(), false), timings, |tile, a, _| {
             out.add(tile, a);
             Ok(())
         })?;
@@ -156,12 +207,13 @@ impl ViewSpec {
         raw: &Path,
         timings: &mut Timings,
     ) -> Result<export::TempFile> {
-        let plan = self.plan(engine, 1, self.analysis_reach(1), 0)?;
+        let plan = self.plan(engine, 1, self.analysis_reach(engine, 1), 0)?;
         let (side, rows) =
             plan.tiles.iter().fold((0, 0), |(w, h), t| (w.max(t.core.w as u64), h.max(t.core.h as u64)));
         let bytes = (self.size.0 as u64 * RAW_BAND_BYTES_PER_PIXEL + side * RAW_TILE_BYTES_PER_PIXEL) * rows;
         crate::files::check_budget(self.size, bytes, "a row of tiles of the raw channels")?;
         let part = self.part(subject, 1)?;
+        let coarse = self.coarse_level(engine, &part, &plan, timings)?;
         let w = self.size.0;
         let mut tile_rows = plan.tiles.chunk_by(|a, b| a.core.y == b.core.y);
         export::TempFile::write(raw, |out| {
@@ -172,7 +224,7 @@ impl ViewSpec {
                 for tile in row {
                     let c = tile.core;
                     let mut core = Assembled::new((c.w, c.h), (c.x, c.y));
-                    core.add(tile, &self.analyse(engine, &part, tile.window, timings)?);
+                    core.add(tile, &self.analyse(engine, &part, tile.window, timings, coarse.as_ref())?);
                     let at = Rect { y: 0, ..c };
                     for (channel, (_, values)) in
                         band.iter_mut().zip(export::raw_channels(&core.gb, &core.desc))
@@ -182,6 +234,41 @@ impl ViewSpec {
                 }
                 Ok(band)
             })
+        })
+    }
+}
+
+impl Analysed {
+    /// The part `region` (frame pixels, inside the window) of this window, for the stages
+    /// that read no farther than it: shading, occlusion and the views then run on the
+    /// pixels they finish and not on the halo that only the analysis needed (in a tile of a
+    /// 16384² cartoon the window holds about eight times its core). `None` where `region`
+    /// is the whole window.
+    pub(super) fn region(&self, engine: &Engine, region: Rect) -> Option<Analysed> {
+        if region == self.window {
+            return None;
+        }
+        let (win, d, g) = (&self.window, &self.desc, &self.gb);
+        let (w, h) = (region.w, region.h);
+        let desc = Descriptor {
+            width: w,
+            height: h,
+            edges: win.crop(&d.edges, &region),
+            g: win.crop(&d.g, &region),
+            curv: win.crop(&d.curv, &region),
+        };
+        let texels = win.crop(&g.texels, &region);
+        let albedo = win.crop(&g.albedo, &region);
+        let gb = GBuffer { width: w, height: h, texels, albedo, footprint: g.footprint };
+        let at = self.window.local(&region);
+        Some(Analysed {
+            gpu_gb: self.gpu_gb.cropped(&engine.gpu, (at.x, at.y), (region.w, region.h)),
+            curv: crate::analysis::GpuDescriptor::upload_curv(&engine.gpu, &desc),
+            gb,
+            desc,
+            camera: self.camera,
+            placement: self.placement,
+            window: region,
         })
     }
 }

@@ -46,13 +46,16 @@ pub fn factors(desc: &Descriptor, gb: &GBuffer, range: f32, (k, origin): (u32, (
             // Closed pixels (outline, silhouettes, creases) have no direction: `axial` stops there.
             let (doubled, _, _, strength) = values[i];
             let Some(start) = axial(doubled, Vec2::X) else { return 1.0 };
-            let centre = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            // Streamlines step in frame pixels, so every tile rounds as the whole frame does;
+            // taking the window's origin off again is exact (an integer, below 2^24).
+            let o = Vec2::new(origin.0 as f32, origin.1 as f32);
+            let centre = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5) + o;
             let (mut sum, mut count) = (noise[i], 1.0f32);
             for sign in [1.0, -1.0] {
                 let (mut p, mut heading) = (centre, start * sign);
                 for _ in 0..steps {
                     p += heading * step;
-                    let Some(j) = pixel_at(p, (w, h)) else { break };
+                    let Some(j) = pixel_at(p - o, (w, h)) else { break };
                     let Some(d) = axial(values[j].0, heading) else { break };
                     heading = d;
                     sum += noise[j];
