@@ -21,7 +21,9 @@ run() {
     size=$1; shift
     measure "$size" "$@" --size "$size"
 }
-for size in 1920x1080 3840x2160 7680x4320 8192x8192 16384x16384; do
+# 1440² as well: the square frames' reference (the bunny covers more of a square frame, and
+# shading costs by the covered pixel), in one pass for both verbs.
+for size in 1920x1080 1440x1440 3840x2160 7680x4320 8192x8192 16384x16384; do
     run "$size" curvature --supersample 1
     run "$size" render --style cartoon
 done
