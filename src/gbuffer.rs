@@ -35,6 +35,18 @@ pub struct GBuffer {
 }
 
 impl GBuffer {
+    /// The pixels of `inner` (a rectangle of the frame, inside `window`) of this G-buffer,
+    /// which holds `window`.
+    pub fn crop(&self, window: &crate::tiles::Rect, inner: &crate::tiles::Rect) -> GBuffer {
+        GBuffer {
+            width: inner.w,
+            height: inner.h,
+            texels: window.crop(&self.texels, inner),
+            albedo: window.crop(&self.albedo, inner),
+            footprint: self.footprint,
+        }
+    }
+
     /// Depths and footprints scaled back to the model's units, for a G-buffer rendered of a
     /// mesh moved by `placement`.
     pub fn in_model_units(mut self, placement: &crate::scene::Placement) -> GBuffer {

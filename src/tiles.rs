@@ -129,21 +129,19 @@ impl Plan {
         let unit = (align / gcd(align, supersample)).max(2);
         let side = (side / unit * unit).max(unit);
         let output_halo = output_halo.next_multiple_of(unit);
-        let halo = halo.next_multiple_of(2 * supersample * align / gcd(2 * supersample, align));
-        let frame = (output.0 * supersample, output.1 * supersample);
-        let mut tiles = Vec::new();
+        let mut regions = Vec::new();
         for y in (0..output.1).step_by(side as usize) {
             for x in (0..output.0).step_by(side as usize) {
                 let core = Rect { x, y, w: side.min(output.0 - x), h: side.min(output.1 - y) };
-                let region = core.grown(output_halo, output);
-                tiles.push(Tile { core, region, window: region.scaled(supersample).grown(halo, frame) });
+                regions.push(Tile { core, region: core.grown(output_halo, output), window: core });
             }
         }
-        Plan { output, supersample, halo, tiles }
+        Plan { output, supersample, halo: 0, tiles: regions }.with_halo(halo, align)
     }
 
     /// The same cores and regions with windows grown by `halo` frame pixels instead,
-    /// rounded as [`Plan::new`] rounds it for windows that start on multiples of `align`.
+    /// rounded up to a multiple of 2k and of `align`, so windows start on an even pixel, an
+    /// output pixel's first sample and a multiple of `align` (see [`Plan::new`]).
     pub fn with_halo(&self, halo: u32, align: u32) -> Plan {
         let k = self.supersample;
         let halo = halo.next_multiple_of(2 * k * align / gcd(2 * k, align));

@@ -397,7 +397,7 @@ impl Coarse {
     /// Adds the cells whose first pixel lies in `core` from `gb`, the `window` of the frame
     /// (starting on a multiple of the cell and reaching a cell and the edge stencil beyond
     /// `core`, [`Coarse::margin`]).
-    pub fn add(&mut self, gb: &GBuffer, params: &AnalysisParams, (window, core): (Rect, Rect)) -> Result<()> {
+    pub fn add(&mut self, gb: &GBuffer, params: &AnalysisParams, (window, core): (Rect, Rect)) {
         let cell = self.pyramid.cell();
         debug_assert!(window.x % cell == 0 && window.y % cell == 0);
         let u = params.uniforms(gb.width, gb.height, gb.footprint, false);
@@ -415,7 +415,6 @@ impl Coarse {
                 self.level.mass[to] = part.mass[from];
             }
         }
-        Ok(())
     }
 
     /// How far beyond a core (frame pixels) a window must reach for [`Coarse::add`]: a

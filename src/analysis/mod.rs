@@ -335,6 +335,18 @@ pub struct Descriptor {
 }
 
 impl Descriptor {
+    /// The pixels of `inner` (a rectangle of the frame, inside `window`) of this
+    /// descriptor, which holds `window`.
+    pub fn crop(&self, window: &crate::tiles::Rect, inner: &crate::tiles::Rect) -> Descriptor {
+        Descriptor {
+            width: inner.w,
+            height: inner.h,
+            edges: window.crop(&self.edges, inner),
+            g: window.crop(&self.g, inner),
+            curv: window.crop(&self.curv, inner),
+        }
+    }
+
     /// Silhouette weight.
     pub fn ws(&self, i: usize) -> f32 {
         self.edges[i][0]

@@ -184,17 +184,17 @@ pub(crate) fn chain_polylines(
         // A vertex is kept where the line bends or where its pen (1 / strength) changes.
         let pen: Vec<f32> = strength.iter().map(|s| 1.0 / s.max(1.0)).collect();
         let n = points.len();
-        let off = |a: usize, b: usize, i: usize| match pen.is_empty() {
-            true => 0.0,
-            false => {
-                let t = (i - a) as f32 / (b - a) as f32;
-                (pen[i % n] - (pen[a % n] + t * (pen[b % n] - pen[a % n]))).abs() / PEN_TOLERANCE
+        let off = |a: usize, b: usize, i: usize| {
+            if pen.is_empty() {
+                return 0.0;
             }
+            let t = (i - a) as f32 / (b - a) as f32;
+            (pen[i % n] - (pen[a % n] + t * (pen[b % n] - pen[a % n]))).abs() / PEN_TOLERANCE
         };
         let kept = kept_points(&points, closed, params.tolerance, off);
         let points: Vec<Vec2> = kept.iter().map(|&k| points[k]).collect();
-        let strength =
-            strength.is_empty().then(Vec::new).unwrap_or_else(|| kept.iter().map(|&k| strength[k]).collect());
+        // Silhouettes and creases have no strength: an empty list stays empty.
+        let strength: Vec<f32> = kept.iter().filter_map(|&k| strength.get(k).copied()).collect();
         let depth = points.iter().map(|p| depth(*p)).collect();
         out.push(Polyline { points, depth, closed, kind, strength });
     }

@@ -85,6 +85,11 @@ impl Pen {
     fn alpha(&self) -> u8 {
         (self.opacity * 255.0).round() as u8
     }
+
+    /// Whether the pen leaves any ink (a pen of no width would be tiny-skia's hairline).
+    pub fn draws(&self) -> bool {
+        self.width > 0.0 && self.alpha() > 0
+    }
 }
 
 /// A stretch of a line drawn with one pen: the segments from vertex `from` to vertex `to`
@@ -286,27 +291,22 @@ fn draw_runs(pixmap: &mut Pixmap, band: Band, line: &Polyline, runs: &[Run], col
     };
     let area = |b: &[f32; 4]| ((b[2] - b[0]).max(0.0) as u64 + 1) * ((b[3] - b[1]).max(0.0) as u64 + 1);
     let union = |a: [f32; 4], b: [f32; 4]| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])];
-    let mut group: Option<([f32; 4], Vec<&Run>)> = None;
-    for run in runs {
+    // Runs in order, gathered into layers while their box stays under LAYER_PIXELS.
+    let (mut members, mut bound): (Vec<&Run>, [f32; 4]) = (vec![], [0.0; 4]);
+    for run in runs.iter().filter(|r| r.pen.draws()) {
         let b = bounds(run);
         if b[2] <= b[0] || b[3] <= b[1] {
             continue;
         }
-        group = match group {
-            Some((g, mut members)) if area(&union(g, b)) <= LAYER_PIXELS => {
-                members.push(run);
-                Some((union(g, b), members))
-            }
-            other => {
-                if let Some((g, members)) = other {
-                    draw_layer(pixmap, band, line, (g, &members), color);
-                }
-                Some((b, vec![run]))
-            }
-        };
+        if !members.is_empty() && area(&union(bound, b)) > LAYER_PIXELS {
+            draw_layer(pixmap, band, line, (bound, &members), color);
+            members.clear();
+        }
+        bound = if members.is_empty() { b } else { union(bound, b) };
+        members.push(run);
     }
-    if let Some((g, members)) = group {
-        draw_layer(pixmap, band, line, (g, &members), color);
+    if !members.is_empty() {
+        draw_layer(pixmap, band, line, (bound, &members), color);
     }
 }
 
@@ -323,8 +323,7 @@ fn draw_layer(
     let (x1, y1) = (bounds[2].ceil() as i32, bounds[3].ceil() as i32);
     let Some(mut layer) = Pixmap::new((x1 - x0).max(1) as u32, (y1 - y0).max(1) as u32) else { return };
     let transform = band.transform.post_translate(-x0 as f32, -y0 as f32);
-    // A pen of no width would be tiny-skia's hairline.
-    for run in runs.iter().filter(|r| r.pen.width > 0.0 && r.pen.alpha() > 0) {
+    for run in runs {
         let mut paint = paint(color, &run.pen);
         paint.blend_mode = tiny_skia::BlendMode::Source;
         if let Some(p) = path_of(&run_points(line, run), false) {

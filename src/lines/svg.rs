@@ -49,7 +49,7 @@ pub fn document(
                 // A pen that varies along the line: one path per run with its own width and
                 // opacity, as in the raster.
                 Some(runs) => {
-                    for run in runs.iter().filter(|r| r.pen.width > 0.0 && r.pen.opacity > 0.0) {
+                    for run in runs.iter().filter(|r| r.pen.draws()) {
                         let d = points_data(&super::stroke::run_points(line, run), false);
                         let _ = write!(s, r#"    <path d="{d}" stroke-width="{:.2}""#, run.pen.width);
                         if run.pen.opacity != style.opacity {

@@ -63,7 +63,7 @@ impl ViewSpec {
             let mut t = Timings::default();
             let gb = self.surface(engine, part, tile.window, &mut t)?;
             let params = self.window_params(part, tile.window);
-            t.time("coarsening", || coarse.add(&gb, &params, (tile.window, tile.core.scaled(k))))?;
+            t.time("coarsening", || coarse.add(&gb, &params, (tile.window, tile.core.scaled(k))));
             total.accumulate(t);
         }
         let coarse = total.time("coarsening", || coarse.diffused());
@@ -248,23 +248,12 @@ impl Analysed {
         if region == self.window {
             return None;
         }
-        let (win, d, g) = (&self.window, &self.desc, &self.gb);
-        let (w, h) = (region.w, region.h);
-        let desc = Descriptor {
-            width: w,
-            height: h,
-            edges: win.crop(&d.edges, &region),
-            g: win.crop(&d.g, &region),
-            curv: win.crop(&d.curv, &region),
-        };
-        let texels = win.crop(&g.texels, &region);
-        let albedo = win.crop(&g.albedo, &region);
-        let gb = GBuffer { width: w, height: h, texels, albedo, footprint: g.footprint };
+        let desc = self.desc.crop(&self.window, &region);
         let at = self.window.local(&region);
         Some(Analysed {
             gpu_gb: self.gpu_gb.cropped(&engine.gpu, (at.x, at.y), (region.w, region.h)),
             curv: crate::analysis::GpuDescriptor::upload_curv(&engine.gpu, &desc),
-            gb,
+            gb: self.gb.crop(&self.window, &region),
             desc,
             camera: self.camera,
             placement: self.placement,
@@ -299,15 +288,16 @@ impl Assembled {
 
     /// Copies the core of `tile` out of `a` (analysed at the output size).
     pub(super) fn add(&mut self, tile: &Tile, a: &Analysed) {
-        let gb = a.gb.clone().in_model_units(&a.placement);
-        let (win, core, w) = (&a.window, &tile.core, self.gb.width);
-        let at = Rect { x: core.x - self.origin.0, y: core.y - self.origin.1, ..*core };
+        let core = &tile.core;
+        let gb = a.gb.crop(&a.window, core).in_model_units(&a.placement);
+        let desc = a.desc.crop(&a.window, core);
+        let (at, w) = (Rect { x: core.x - self.origin.0, y: core.y - self.origin.1, ..*core }, self.gb.width);
         self.gb.footprint = gb.footprint;
-        paste(&mut self.gb.texels, w, &at, &win.crop(&gb.texels, core));
-        paste(&mut self.gb.albedo, w, &at, &win.crop(&gb.albedo, core));
-        paste(&mut self.desc.edges, w, &at, &win.crop(&a.desc.edges, core));
-        paste(&mut self.desc.g, w, &at, &win.crop(&a.desc.g, core));
-        paste(&mut self.desc.curv, w, &at, &win.crop(&a.desc.curv, core));
+        paste(&mut self.gb.texels, w, &at, &gb.texels);
+        paste(&mut self.gb.albedo, w, &at, &gb.albedo);
+        paste(&mut self.desc.edges, w, &at, &desc.edges);
+        paste(&mut self.desc.g, w, &at, &desc.g);
+        paste(&mut self.desc.curv, w, &at, &desc.curv);
     }
 }
 

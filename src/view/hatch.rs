@@ -137,7 +137,7 @@ impl Field {
             };
             let t = gb.texels[i];
             let tone = 1.0 - glam::Vec3::new(t[0], t[1], t[2]).dot(light).max(0.0);
-            (doubled, open, tone, crate::view::quantity::tanh(c / range))
+            (doubled, open, tone, crate::view::quantity::direction_strength(ku, kv, range))
         };
         (0..gb.texels.len()).into_par_iter().map(texel).collect()
     }

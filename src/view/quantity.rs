@@ -154,7 +154,7 @@ pub fn curvedness(ku: f32, kv: f32) -> f32 {
 /// How strongly a direction shows where the principal curvatures are `ku`, `kv`: it fades
 /// where the surface is flat against `range`.
 #[inline(always)]
-fn direction_strength(ku: f32, kv: f32, range: f32) -> f32 {
+pub(crate) fn direction_strength(ku: f32, kv: f32, range: f32) -> f32 {
     tanh(curvedness(ku, kv) / range)
 }
 
