@@ -36,7 +36,7 @@ fn main() -> lightwarp::Result<()> {
                             worker::run(&engine, &request).picture.expect("a frame").0
                         {
                             // Wait for the device: read one texel.
-                            let _ = lightwarp::gpu::readback::read_texture(&engine.gpu, &t, 4);
+                            let _ = lightwarp::gpu::readback::read_texture::<[u8; 4]>(&engine.gpu, &t);
                         }
                         t.elapsed().as_secs_f64() * 1e3
                     })

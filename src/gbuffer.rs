@@ -10,6 +10,7 @@ use crate::gpu::{compute, readback, Gpu};
 use crate::scene::{normals, Camera, Mesh, NormalMode};
 use crate::tiles::Rect;
 use bytemuck::{Pod, Zeroable};
+use half::slice::HalfFloatSliceExt;
 use wgpu::util::DeviceExt;
 
 /// Texture format of the G-buffer on the GPU.
@@ -149,7 +150,8 @@ impl GpuGBuffer {
             )
         };
         write(&out.texture, bytemuck::cast_slice(&gb.texels), compute::TEXEL_BYTES as u32);
-        let albedo: Vec<half::f16> = gb.albedo.iter().flatten().map(|&v| half::f16::from_f32(v)).collect();
+        let mut albedo = vec![half::f16::ZERO; 4 * gb.albedo.len()];
+        albedo.convert_from_f32_slice(gb.albedo.as_flattened());
         write(&out.albedo, bytemuck::cast_slice(&albedo), 8);
         // Written texels wait in staging memory for the next submission, and a frame whose
         // passes run on the host submits none: each tile of a normal image kept 85 MB
@@ -177,21 +179,18 @@ impl GpuGBuffer {
 
     /// Reads the G-buffer back.
     pub fn download(&self, gpu: &Gpu) -> Result<GBuffer> {
-        let albedo: Vec<half::f16> =
-            bytemuck::pod_collect_to_vec(&readback::read_texture(gpu, &self.albedo, 8)?);
-        Ok(GBuffer {
-            albedo: albedo.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(f32::from)).collect(),
-            ..self.download_surface(gpu)?
-        })
+        let halves = readback::read_texture::<[half::f16; 4]>(gpu, &self.albedo)?;
+        let mut albedo = vec![[0.0; 4]; halves.len()];
+        halves.as_flattened().convert_to_f32_slice(albedo.as_flattened_mut());
+        Ok(GBuffer { albedo, ..self.download_surface(gpu)? })
     }
 
     /// Reads back the normals and depths only, with no albedo: what the descriptor reads.
     pub fn download_surface(&self, gpu: &Gpu) -> Result<GBuffer> {
-        let bytes = readback::read_texture(gpu, &self.texture, compute::TEXEL_BYTES as u32)?;
         Ok(GBuffer {
             width: self.width(),
             height: self.height(),
-            texels: bytemuck::pod_collect_to_vec(&bytes),
+            texels: readback::read_texture(gpu, &self.texture)?,
             albedo: vec![],
             footprint: self.footprint,
         })

@@ -197,7 +197,8 @@ fn a_frame_kept_on_the_device_is_the_render() {
             let (texture, timings) = pipeline::resident_frame(e, &job, false).unwrap();
             let stages: Vec<&str> = timings.0.iter().map(|(stage, _)| *stage).collect();
             assert_eq!(stages, ["gbuffer", "analysis", "shading", "view"]);
-            let pixels = lightwarp::gpu::readback::read_texture(&e.gpu, &texture, 4).unwrap();
+            let pixels =
+                lightwarp::gpu::readback::read_texture::<[u8; 4]>(&e.gpu, &texture).unwrap().into_flattened();
             let on_device = image::RgbaImage::from_raw(96, 72, pixels).expect("96x72 RGBA8");
             let on_host = pipeline::render_frame(e, &job, Extras::default()).unwrap().picture;
             let worst = on_device
@@ -214,7 +215,8 @@ fn a_frame_kept_on_the_device_is_the_render() {
             );
             // Premultiplied (for egui): levels times alpha, alpha the same.
             let (texture, _) = pipeline::resident_frame(e, &job, true).unwrap();
-            let pixels = lightwarp::gpu::readback::read_texture(&e.gpu, &texture, 4).unwrap();
+            let pixels =
+                lightwarp::gpu::readback::read_texture::<[u8; 4]>(&e.gpu, &texture).unwrap().into_flattened();
             let times_alpha = |p: &image::Rgba<u8>, c: usize| (p[c] as f32 * p[3] as f32 / 255.0 + 0.5) as u8;
             for (q, p) in pixels.chunks_exact(4).zip(on_host.pixels()) {
                 assert!(

@@ -147,7 +147,7 @@ fn gpu_shade(e: &Engine, s: &Scene, env: &GpuEnv, p: &ShadeParams, gamma: f32) -
     if gamma != 0.0 {
         e.contrast.run(&e.gpu, &buf, gamma, None);
     }
-    bytemuck::pod_collect_to_vec(&readback::read_buffer(&e.gpu, &buf).unwrap())
+    readback::read_buffer(&e.gpu, &buf).unwrap()
 }
 
 #[cfg_attr(lightwarp_no_gpu, ignore = "needs a GPU adapter; this machine has no Vulkan or GL driver")]

@@ -141,48 +141,81 @@ impl Level {
     /// would), the mass raised where needed to keep the step stable. At full resolution
     /// (masses 1) this is the plain step.
     fn diffused(mut self, steps: u32) -> Level {
+        let rates = self.rates();
         let mut next = self.g.clone();
         for _ in 0..steps {
             let level = &self;
-            next.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| level.stepped_row(y, row));
+            next.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| level.stepped_row(y, &rates, row));
             std::mem::swap(&mut self.g, &mut next);
         }
         self
     }
 
+    /// Each cell's step rate, 1/4 over its mass raised to a quarter of its open links' sum
+    /// where needed for stability (0 for a cell with none): it does not change from step to
+    /// step, and its division was a third of a step's time.
+    fn rates(&self) -> Vec<f32> {
+        let (w, h) = (self.w, self.h);
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let mut open = 0.0f32;
+                for k in [
+                    (x > 0).then(|| self.links[i - 1][0]),
+                    (x + 1 < w).then(|| self.links[i][0]),
+                    (y > 0).then(|| self.links[i - w][1]),
+                    (y + 1 < h).then(|| self.links[i][1]),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    if k > 0.0 {
+                        open += k;
+                    }
+                }
+                if open <= 0.0 {
+                    0.0
+                } else {
+                    0.25 / self.mass[i].max(0.25 * open)
+                }
+            })
+            .collect()
+    }
+
     /// One step of row `y` into `out`: per cell, the flux through its links in the
-    /// shaders' order (left, right, up, down; a link is the left or upper cell's).
-    fn stepped_row(&self, y: usize, out: &mut [[f32; 2]]) {
-        let (w, row) = (self.w, y * self.w);
-        for (x, o) in out.iter_mut().enumerate() {
-            let i = row + x;
-            let gp = self.g[i];
-            let (mut sum, mut open) = ([0.0f32; 2], 0.0f32);
-            let mut flux = |k: f32, j: usize| {
+    /// shaders' order (left, right, up, down; a link is the left or upper cell's) times the
+    /// cell's rate ([`Level::rates`]).
+    fn stepped_row(&self, y: usize, rates: &[f32], out: &mut [[f32; 2]]) {
+        let w = self.w;
+        let rows = |y: usize| y * w..(y + 1) * w;
+        let (g, links, rates) = (&self.g[rows(y)], &self.links[rows(y)], &rates[rows(y)]);
+        let up = (y > 0).then(|| (&self.g[rows(y - 1)], &self.links[rows(y - 1)]));
+        let down = (y + 1 < self.h).then(|| &self.g[rows(y + 1)]);
+        for (x, o) in out[..w].iter_mut().enumerate() {
+            let (gp, rate) = (g[x], rates[x]);
+            if rate == 0.0 {
+                *o = gp;
+                continue;
+            }
+            let mut sum = [0.0f32; 2];
+            let mut flux = |k: f32, q: [f32; 2]| {
                 if k > 0.0 {
-                    let q = self.g[j];
                     sum = [sum[0] + k * (q[0] - gp[0]), sum[1] + k * (q[1] - gp[1])];
-                    open += k;
                 }
             };
             if x > 0 {
-                flux(self.links[i - 1][0], i - 1);
+                flux(links[x - 1][0], g[x - 1]);
             }
             if x + 1 < w {
-                flux(self.links[i][0], i + 1);
+                flux(links[x][0], g[x + 1]);
             }
-            if y > 0 {
-                flux(self.links[i - w][1], i - w);
+            if let Some((g_up, links_up)) = up {
+                flux(links_up[x][1], g_up[x]);
             }
-            if y + 1 < self.h {
-                flux(self.links[i][1], i + w);
+            if let Some(g_down) = down {
+                flux(links[x][1], g_down[x]);
             }
-            *o = if open <= 0.0 {
-                gp
-            } else {
-                let rate = 0.25 / self.mass[i].max(0.25 * open);
-                [gp[0] + rate * sum[0], gp[1] + rate * sum[1]]
-            };
+            *o = [gp[0] + rate * sum[0], gp[1] + rate * sum[1]];
         }
     }
 

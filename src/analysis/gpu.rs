@@ -55,12 +55,12 @@ impl GpuDescriptor {
         Ok(Descriptor {
             width: self.width,
             height: self.height,
-            edges: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.edges)?),
-            g: bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&readback::read_buffer(gpu, &self.state)?)
+            edges: readback::read_buffer(gpu, &self.edges)?,
+            g: readback::read_buffer::<[f32; 4]>(gpu, &self.state)?
                 .into_iter()
                 .map(|s| [s[0], s[1]])
                 .collect(),
-            curv: bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.curv)?),
+            curv: readback::read_buffer(gpu, &self.curv)?,
         })
     }
 }

@@ -135,7 +135,7 @@ impl Timer {
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         enc.resolve_query_set(&self.set, 0..used * 2, &self.resolve, 0);
         gpu.queue.submit([enc.finish()]);
-        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&readback::read_buffer(gpu, &self.resolve)?);
+        let ticks: Vec<u64> = readback::read_buffer(gpu, &self.resolve)?;
         let period = gpu.queue.get_timestamp_period() as f64;
         Ok((0..used as usize)
             .map(|k| {

@@ -1056,7 +1056,7 @@ impl Occluded {
     fn values(&self, engine: &Engine) -> Result<Vec<f32>> {
         match &self.values {
             Some(v) => Ok(v.clone()),
-            None => Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &self.buffer)?)),
+            None => readback::read_buffer(&engine.gpu, &self.buffer),
         }
     }
 }
@@ -1146,7 +1146,7 @@ fn render_in_rows(
             }
             let on = (&a.gpu_gb, (&a.curv, ao.map(|o| &o.buffer)), &a.camera, a.window);
             let radiance = job.shade(engine, on, &prepared_env, (alpha, gamma))?;
-            Ok(bytemuck::pod_collect_to_vec(&readback::read_buffer(&engine.gpu, &radiance)?))
+            readback::read_buffer(&engine.gpu, &radiance)
         };
         // The window's picture, then the region that quantization reads, then the core.
         let finish = |values: &[[f32; 4]]| -> Result<RgbaImage> {

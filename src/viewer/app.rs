@@ -476,7 +476,7 @@ impl Running {
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let screen = self.screen(ppp);
         self.paint(&view, &jobs, &screen);
-        let rgba = readback::read_texture(&self.engine.gpu, &texture, 4)?;
+        let rgba = readback::read_texture::<[u8; 4]>(&self.engine.gpu, &texture)?.into_flattened();
         let bgra = matches!(
             self.config.format,
             wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
