@@ -50,3 +50,17 @@ fn fs_main(in: VsOut) -> FsOut {
     out.albedo = vec4<f32>(in.color, 1.0);
     return out;
 }
+
+// The clear of a scratch block's scissor ([`GBufferPass::render_window`]): a triangle over
+// the whole frame on the far plane writes what a cleared target holds (zeros, depth 1), so
+// a draw clears only the pixels it is kept to, not the whole block.
+@vertex
+fn vs_clear(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let corner = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(corner * 4.0 - 1.0, 1.0, 1.0);
+}
+
+@fragment
+fn fs_clear() -> FsOut {
+    return FsOut(vec4<u32>(0u), vec4<f32>(0.0));
+}

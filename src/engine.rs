@@ -24,7 +24,9 @@ pub const MAX_SIDE: u32 = 16384;
 pub const FRAME_BYTES_PER_PIXEL: u64 = 200;
 /// What one tile of a frame cut into tiles holds (host and device together) unless its halo
 /// or the picture (`pipeline::tiled`: a tile may hold as much as the picture) asks for
-/// more: 512 MiB tiles (1638 pixels a side) keep an 8192 x 8192 curvature view under 1 GB.
+/// more, the raster's scratch block ([`crate::gbuffer::SCRATCH_BYTES`]) included: 512 MiB
+/// (windows of 1448 pixels a side beside the block) keep an 8192 x 8192 curvature view
+/// under 1 GB.
 pub const TILE_MEMORY: u64 = 512 << 20;
 
 /// A GPU device with the gbuffer and analysis pipelines.

@@ -312,7 +312,11 @@ fn shared_corners(positions: usize, corners: impl Iterator<Item = (u32, Vertex)>
 /// The compiled gbuffer render pipeline; build once per device, reuse for every frame.
 pub struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
+    /// Clears a scratch block inside its scissor (`vs_clear`, `fs_clear`).
+    clear: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    /// The block that windows of a larger frame are drawn in, kept from window to window.
+    scratch: std::sync::Mutex<Option<(GpuGBuffer, wgpu::TextureView)>>,
 }
 
 impl GBufferPass {
@@ -342,49 +346,49 @@ impl GBufferPass {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("lightwarp.gbuffer"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[
-                    Some(wgpu::ColorTargetState {
-                        format: FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    }),
-                    Some(wgpu::ColorTargetState {
-                        format: ALBEDO_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    }),
-                ],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let mesh_vertices = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attributes,
+        })];
+        let targets = [FORMAT, ALBEDO_FORMAT].map(|format| {
+            Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })
         });
-        GBufferPass { pipeline, layout }
+        let pipeline = |(vs, fs): (&str, &str), buffers, depth_compare| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("lightwarp.gbuffer"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: wgpu::TextureFormat::Depth32Float,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(depth_compare),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        GBufferPass {
+            pipeline: pipeline(("vs_main", "fs_main"), &mesh_vertices, wgpu::CompareFunction::Less),
+            clear: pipeline(("vs_clear", "fs_clear"), &[], wgpu::CompareFunction::Always),
+            layout,
+            scratch: std::sync::Mutex::new(None),
+        }
     }
 
     /// Rasterizes `mesh` as seen by `camera`.
@@ -416,25 +420,23 @@ impl GBufferPass {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() }],
         });
         let frame = (camera.width, camera.height);
-        let mut scratch = None;
+        let mut scratch = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         for block in blocks(frame, &window) {
             let Some(overlap) = block.intersection(&window) else { continue };
             if block == window {
-                self.draw(&mut enc, (mesh, &bind), (&out, &depth_target(gpu, &out)), (frame, block, block));
+                let depth = depth_target(gpu, &out);
+                self.draw(&mut enc, (mesh, &bind), (&out, &depth, Fill::Whole), (frame, block, block));
                 continue;
             }
-            let (target, depth) = scratch.get_or_insert_with(|| {
-                let t = GpuGBuffer::create(
-                    gpu,
-                    RASTER_BLOCK.min(frame.0),
-                    RASTER_BLOCK.min(frame.1),
-                    out.footprint,
-                );
+            let side = (RASTER_BLOCK.min(frame.0), RASTER_BLOCK.min(frame.1));
+            if scratch.as_ref().is_none_or(|(t, _)| t.width() < side.0 || t.height() < side.1) {
+                let t = GpuGBuffer::create(gpu, side.0, side.1, out.footprint);
                 let depth = depth_target(gpu, &t);
-                (t, depth)
-            });
-            self.draw(&mut enc, (mesh, &bind), (target, depth), (frame, block, overlap));
+                *scratch = Some((t, depth));
+            }
+            let Some((target, depth)) = scratch.as_ref() else { unreachable!("made above") };
+            self.draw(&mut enc, (mesh, &bind), (target, depth, Fill::Scissor), (frame, block, overlap));
             let from = block.local(&overlap);
             let to = window.local(&overlap);
             for (src, dst) in [(&target.texture, &out.texture), (&target.albedo, &out.albedo)] {
@@ -450,25 +452,39 @@ impl GBufferPass {
     }
 
     /// Draws the mesh as `block` of the `frame` into `target` (whose origin is the
-    /// block's), only inside `scissor` (frame pixels).
+    /// block's), only inside `scissor` (frame pixels), the target cleared as `fill` says.
     fn draw(
         &self,
         enc: &mut wgpu::CommandEncoder,
         (mesh, bind): (&GpuMesh, &wgpu::BindGroup),
-        (target, depth_view): (&GpuGBuffer, &wgpu::TextureView),
+        (target, depth_view, fill): (&GpuGBuffer, &wgpu::TextureView, Fill),
         (frame, block, scissor): ((u32, u32), Rect, Rect),
     ) {
         let color_view = target.texture.create_view(&Default::default());
         let albedo_view = target.albedo.create_view(&Default::default());
+        let (load, depth_load, depth_store) = match fill {
+            Fill::Whole => (
+                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                wgpu::LoadOp::Clear(1.0),
+                wgpu::StoreOp::Discard,
+            ),
+            // Kept, so that the next block's Load finds it initialized and wgpu adds no clear.
+            Fill::Scissor => (wgpu::LoadOp::Load, wgpu::LoadOp::Load, wgpu::StoreOp::Store),
+        };
+        let attachment = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+            })
+        };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lightwarp.gbuffer"),
-            color_attachments: &[Some(clear_target(&color_view)), Some(clear_target(&albedo_view))],
+            color_attachments: &[attachment(&color_view), attachment(&albedo_view)],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
+                depth_ops: Some(wgpu::Operations { load: depth_load, store: depth_store }),
                 stencil_ops: None,
             }),
             timestamp_writes: None,
@@ -478,8 +494,12 @@ impl GBufferPass {
         pass.set_viewport(-(block.x as f32), -(block.y as f32), frame.0 as f32, frame.1 as f32, 0.0, 1.0);
         let s = block.local(&scissor);
         pass.set_scissor_rect(s.x, s.y, s.w, s.h);
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind, &[]);
+        if fill == Fill::Scissor {
+            pass.set_pipeline(&self.clear);
+            pass.draw(0..3, 0..1);
+        }
+        pass.set_pipeline(&self.pipeline);
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.count, 0, 0..1);
@@ -489,6 +509,10 @@ impl GBufferPass {
 /// Side of the blocks a frame is rasterized in ([`GBufferPass::render_window`]): frames up
 /// to this size are one block.
 pub const RASTER_BLOCK: u32 = 2048;
+
+/// What the scratch block of [`GBufferPass::render_window`] holds while a frame larger than
+/// one block is drawn (its G-buffer, albedo and depth): tiles make room for it.
+pub const SCRATCH_BYTES: u64 = (RASTER_BLOCK as u64).pow(2) * (16 + 8 + 4);
 
 /// A depth buffer the size of `target`, for its draws.
 fn depth_target(gpu: &Gpu, target: &GpuGBuffer) -> wgpu::TextureView {
@@ -528,14 +552,13 @@ fn texel_at(texture: &wgpu::Texture, x: u32, y: u32) -> wgpu::TexelCopyTextureIn
     }
 }
 
-fn clear_target(view: &wgpu::TextureView) -> wgpu::RenderPassColorAttachment<'_> {
-    wgpu::RenderPassColorAttachment {
-        view,
-        depth_slice: None,
-        resolve_target: None,
-        ops: wgpu::Operations {
-            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-            store: wgpu::StoreOp::Store,
-        },
-    }
+/// How a draw clears its target first.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Fill {
+    /// All of it: the target is the window itself.
+    Whole,
+    /// Only inside the scissor, by a triangle (`fs_clear`): a scratch block, reused for
+    /// every block of a window, of which only the overlap is copied out. Clearing whole
+    /// blocks took most of a tile's rasterization on software adapters.
+    Scissor,
 }

@@ -16,8 +16,9 @@ fn a_window_of_the_gbuffer_is_the_frames_pixels() {
     let (mesh, _) = lightwarp::pipeline::default_model().unwrap().placed();
     for e in common::engines() {
         let gpu_mesh = e.upload_mesh(&mesh, NormalMode::Auto { crease_angle: 60.0 }, None).unwrap();
-        // One raster block, and two side by side (RASTER_BLOCK = 2048).
-        for (w, h) in [(300, 200), (2300, 300)] {
+        // One raster block, two side by side (RASTER_BLOCK = 2048), and the first again on
+        // the scratch block the second left behind: a draw clears only its scissor of it.
+        for (w, h) in [(300, 200), (2300, 300), (300, 200)] {
             let camera = CameraSpec::default().frame(&mesh.positions, w, h).unwrap();
             let whole = e.gbuffer(&gpu_mesh, &camera).unwrap().download(&e.gpu).unwrap();
             assert!(

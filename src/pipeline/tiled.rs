@@ -103,9 +103,9 @@ impl ViewSpec {
         let align = self.analysis.alignment(h * scale);
         let margin = 2 * (halo + 2 * scale * align) + 2 * (output_halo + 2 * align) * scale;
         // Tiles of TILE_MEMORY or of the picture's own size, whichever is more (the picture
-        // is held anyway, and a larger tile spends less on its halo), or larger where the
-        // halo would take more than half of them.
-        let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4);
+        // is held anyway, and a larger tile spends less on its halo), less the raster's
+        // scratch block, or larger where the halo would take more than half of them.
+        let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4) - crate::gbuffer::SCRATCH_BYTES;
         let window = engine.largest_window(memory)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
         let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
         let plan = Plan::new(self.size, scale, side, output_halo, halo, align);
