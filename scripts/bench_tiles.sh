@@ -1,6 +1,6 @@
 #!/bin/sh
 # Time and peak memory of print-size frames (issue 12): `curvature` (supersample 1) and
-# `render --style cartoon` at 1080p, 4K, 8K, 8192² and 16384², all at the default feature
+# `render --style cartoon` at 1080p, 4K, 8K, 8192², 15360x8640 and 16384², all at the default feature
 # scale (past 64 steps the diffusion runs as a pyramid, so its cost per pixel stays flat).
 # Frames too large for one pass run in tiles.
 # Usage: scripts/bench_tiles.sh [lightwarp binary]   (GNU time: apt-get install time)
@@ -22,8 +22,9 @@ run() {
     measure "$size" "$@" --size "$size"
 }
 # 1440² as well: the square frames' reference (the bunny covers more of a square frame, and
-# shading costs by the covered pixel), in one pass for both verbs.
-for size in 1920x1080 1440x1440 3840x2160 7680x4320 8192x8192 16384x16384; do
+# shading costs by the covered pixel), in one pass for both verbs; and 15360x8640, 16K at
+# 16:9, beside the square 16384².
+for size in 1920x1080 1440x1440 3840x2160 7680x4320 8192x8192 15360x8640 16384x16384; do
     run "$size" curvature --supersample 1
     run "$size" render --style cartoon
 done

@@ -282,6 +282,12 @@ impl Engine {
         self.gbuffer_window(mesh, camera, Rect::whole(camera.width, camera.height))
     }
 
+    /// Frees the block that windows of a frame larger than one block are drawn in (kept
+    /// from window to window of a frame, [`crate::gbuffer::SCRATCH_BYTES`]).
+    pub fn release_raster_scratch(&self) {
+        self.gbuffer.release_scratch();
+    }
+
     /// Rasterizes the `window` of the G-buffer (a tile's, [`crate::tiles`]).
     pub fn gbuffer_window(&self, mesh: &GpuMesh, camera: &Camera, window: Rect) -> Result<GpuGBuffer> {
         self.check_size(window.w, window.h)?;

@@ -391,6 +391,11 @@ impl GBufferPass {
         }
     }
 
+    /// Frees the scratch block (the next window that needs one makes it again).
+    pub fn release_scratch(&self) {
+        *self.scratch.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    }
+
     /// Rasterizes `mesh` as seen by `camera`.
     pub fn render(&self, gpu: &Gpu, mesh: &GpuMesh, camera: &Camera) -> GpuGBuffer {
         self.render_window(gpu, mesh, camera, Rect::whole(camera.width, camera.height))

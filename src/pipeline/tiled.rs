@@ -1,7 +1,7 @@
 //! Frames in tiles ([`crate::tiles`]): how a view's frame is cut, and the loop that analyses
 //! each tile's window and hands it to the verb.
 
-use super::{Analysed, AnalysisDevice, Extras, Part, Subject, Timings, ViewSpec};
+use super::{Analysed, AnalysisDevice, Extras, Input, Part, Subject, Timings, ViewSpec};
 use crate::analysis::{cpu, Descriptor, Pyramid};
 use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
@@ -103,9 +103,13 @@ impl ViewSpec {
         let align = self.analysis.alignment(h * scale);
         let margin = 2 * (halo + 2 * scale * align) + 2 * (output_halo + 2 * align) * scale;
         // Tiles of TILE_MEMORY or of the picture's own size, whichever is more (the picture
-        // is held anyway, and a larger tile spends less on its halo), less the raster's
+        // is held anyway, and a larger tile spends less on its halo), less a mesh's raster
         // scratch block, or larger where the halo would take more than half of them.
-        let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4) - crate::gbuffer::SCRATCH_BYTES;
+        let scratch = match self.input {
+            Input::NormalImage { .. } | Input::NormalImageData(_) => 0,
+            _ => crate::gbuffer::SCRATCH_BYTES,
+        };
+        let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4) - scratch;
         let window = engine.largest_window(memory)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
         let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
         let plan = Plan::new(self.size, scale, side, output_halo, halo, align);
@@ -173,6 +177,7 @@ impl ViewSpec {
             each(tile, &a, &mut t)?;
             total.accumulate(t);
         }
+        engine.release_raster_scratch();
         if let Some(s) = stitch {
             lines = total.time("lines", || self.stitched_lines(s));
         }
@@ -216,7 +221,7 @@ impl ViewSpec {
         let coarse = self.coarse_level(engine, &part, &plan, timings)?;
         let w = self.size.0;
         let mut tile_rows = plan.tiles.chunk_by(|a, b| a.core.y == b.core.y);
-        export::TempFile::write(raw, |out| {
+        let written = export::TempFile::write(raw, |out| {
             export::write_exr_bands(out, raw, self.size, &export::RAW_CHANNELS, || {
                 let Some(row) = tile_rows.next() else { return Ok(vec![]) };
                 let h = row[0].core.h;
@@ -234,7 +239,9 @@ impl ViewSpec {
                 }
                 Ok(band)
             })
-        })
+        });
+        engine.release_raster_scratch();
+        written
     }
 }
 
