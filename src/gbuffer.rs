@@ -435,13 +435,15 @@ impl GBufferPass {
                 continue;
             }
             let side = (RASTER_BLOCK.min(frame.0), RASTER_BLOCK.min(frame.1));
-            if scratch.as_ref().is_none_or(|(t, _)| t.width() < side.0 || t.height() < side.1) {
-                let t = GpuGBuffer::create(gpu, side.0, side.1, out.footprint);
-                let depth = depth_target(gpu, &t);
-                *scratch = Some((t, depth));
-            }
-            let Some((target, depth)) = scratch.as_ref() else { unreachable!("made above") };
-            self.draw(&mut enc, (mesh, &bind), (target, depth, Fill::Scissor), (frame, block, overlap));
+            let (target, depth) = scratch
+                .take()
+                .filter(|(t, _)| t.width() >= side.0 && t.height() >= side.1)
+                .unwrap_or_else(|| {
+                    let t = GpuGBuffer::create(gpu, side.0, side.1, out.footprint);
+                    let depth = depth_target(gpu, &t);
+                    (t, depth)
+                });
+            self.draw(&mut enc, (mesh, &bind), (&target, &depth, Fill::Scissor), (frame, block, overlap));
             let from = block.local(&overlap);
             let to = window.local(&overlap);
             for (src, dst) in [(&target.texture, &out.texture), (&target.albedo, &out.albedo)] {
@@ -451,6 +453,7 @@ impl GBufferPass {
                     wgpu::Extent3d { width: overlap.w, height: overlap.h, depth_or_array_layers: 1 },
                 );
             }
+            *scratch = Some((target, depth));
         }
         gpu.queue.submit([enc.finish()]);
         out

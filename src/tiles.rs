@@ -129,14 +129,15 @@ impl Plan {
         let unit = (align / gcd(align, supersample)).max(2);
         let side = (side / unit * unit).max(unit);
         let output_halo = output_halo.next_multiple_of(unit);
-        let mut regions = Vec::new();
+        let mut tiles = Vec::new();
         for y in (0..output.1).step_by(side as usize) {
             for x in (0..output.0).step_by(side as usize) {
                 let core = Rect { x, y, w: side.min(output.0 - x), h: side.min(output.1 - y) };
-                regions.push(Tile { core, region: core.grown(output_halo, output), window: core });
+                // The window is set by `with_halo`.
+                tiles.push(Tile { core, region: core.grown(output_halo, output), window: core });
             }
         }
-        Plan { output, supersample, halo: 0, tiles: regions }.with_halo(halo, align)
+        Plan { output, supersample, halo: 0, tiles }.with_halo(halo, align)
     }
 
     /// The same cores and regions with windows grown by `halo` frame pixels instead,

@@ -155,24 +155,11 @@ impl Level {
     /// where needed for stability (0 for a cell with none): it does not change from step to
     /// step, and its division was a third of a step's time.
     fn rates(&self) -> Vec<f32> {
-        let (w, h) = (self.w, self.h);
-        (0..w * h)
+        (0..self.w * self.h)
             .map(|i| {
-                let (x, y) = (i % w, i / w);
-                let mut open = 0.0f32;
-                for k in [
-                    (x > 0).then(|| self.links[i - 1][0]),
-                    (x + 1 < w).then(|| self.links[i][0]),
-                    (y > 0).then(|| self.links[i - w][1]),
-                    (y + 1 < h).then(|| self.links[i][1]),
-                ]
-                .into_iter()
-                .flatten()
-                {
-                    if k > 0.0 {
-                        open += k;
-                    }
-                }
+                let (x, y) = ((i % self.w) as isize, (i / self.w) as isize);
+                let links = NEIGHBOURS.map(|(dx, dy)| self.link(x, y, dx, dy));
+                let open = links.into_iter().filter(|&k| k > 0.0).fold(0.0f32, |sum, k| sum + k);
                 if open <= 0.0 {
                     0.0
                 } else {
@@ -217,6 +204,14 @@ impl Level {
             }
             *o = [gp[0] + rate * sum[0], gp[1] + rate * sum[1]];
         }
+    }
+
+    /// Cell `to` takes cell `from` of `level` (g, links and mass; a tile's cells to and from
+    /// the frame's coarsest level).
+    fn set_cell(&mut self, to: usize, level: &Level, from: usize) {
+        self.g[to] = level.g[from];
+        self.links[to] = level.links[from];
+        self.mass[to] = level.mass[from];
     }
 
     /// Which of the 2x2 cells at (x, y) (even) the coarser cell stands for: of the groups
@@ -442,10 +437,7 @@ impl Coarse {
         let (ox, oy) = ((window.x / cell) as usize, (window.y / cell) as usize);
         for cy in ys.map(|y| y as usize) {
             for cx in xs.clone().map(|x| x as usize) {
-                let (to, from) = (cy * self.level.w + cx, (cy - oy) * part.w + cx - ox);
-                self.level.g[to] = part.g[from];
-                self.level.links[to] = part.links[from];
-                self.level.mass[to] = part.mass[from];
+                self.level.set_cell(cy * self.level.w + cx, &part, (cy - oy) * part.w + cx - ox);
             }
         }
     }
@@ -470,10 +462,7 @@ impl Coarse {
         let (ox, oy) = (window.x as usize / cell, window.y as usize / cell);
         for y in 0..part.h {
             for x in 0..part.w {
-                let (to, from) = (y * part.w + x, (y + oy) * self.level.w + x + ox);
-                part.g[to] = self.level.g[from];
-                part.links[to] = self.level.links[from];
-                part.mass[to] = self.level.mass[from];
+                part.set_cell(y * part.w + x, &self.level, (y + oy) * self.level.w + x + ox);
             }
         }
     }

@@ -127,6 +127,11 @@ pub enum Input {
 }
 
 impl Input {
+    /// Whether this is a normal image (which is not rasterized), in a file or in memory.
+    pub fn is_normal_image(&self) -> bool {
+        matches!(self, Input::NormalImage { .. } | Input::NormalImageData(_))
+    }
+
     /// What one path names, for front ends that take a single path: a picture (PNG, WebP or
     /// EXR) is a normal image with no companions, anything else a mesh file.
     pub fn from_path(path: &Path) -> Input {
@@ -1022,7 +1027,7 @@ impl RenderJob {
     /// device opens, so the error comes where no adapter exists too).
     pub fn check(&self) -> Result<()> {
         self.occlusion.check()?;
-        let image = matches!(self.view.input, Input::NormalImage { .. } | Input::NormalImageData(_));
+        let image = self.view.input.is_normal_image();
         if image && self.occluded() {
             return Err(occlusion::needs_mesh());
         }

@@ -1,7 +1,7 @@
 //! Frames in tiles ([`crate::tiles`]): how a view's frame is cut, and the loop that analyses
 //! each tile's window and hands it to the verb.
 
-use super::{Analysed, AnalysisDevice, Extras, Input, Part, Subject, Timings, ViewSpec};
+use super::{Analysed, AnalysisDevice, Extras, Part, Subject, Timings, ViewSpec};
 use crate::analysis::{cpu, Descriptor, Pyramid};
 use crate::engine::{Engine, TILE_MEMORY};
 use crate::error::{Error, Result};
@@ -105,10 +105,7 @@ impl ViewSpec {
         // Tiles of TILE_MEMORY or of the picture's own size, whichever is more (the picture
         // is held anyway, and a larger tile spends less on its halo), less a mesh's raster
         // scratch block, or larger where the halo would take more than half of them.
-        let scratch = match self.input {
-            Input::NormalImage { .. } | Input::NormalImageData(_) => 0,
-            _ => crate::gbuffer::SCRATCH_BYTES,
-        };
+        let scratch = if self.input.is_normal_image() { 0 } else { crate::gbuffer::SCRATCH_BYTES };
         let memory = TILE_MEMORY.max(w as u64 * h as u64 * 4) - scratch;
         let window = engine.largest_window(memory)?.max(2 * margin).min(engine.largest_window(u64::MAX)?);
         let side = self.tile.unwrap_or(window.saturating_sub(margin) / scale);
@@ -132,7 +129,7 @@ impl ViewSpec {
     /// Analyses the window of every tile of `plan` in turn and hands it to `each`; returns
     /// the lines the view draws or `extras` asks for (silhouettes and creases stitched
     /// across tiles). With `region_only`, `each` reads no farther than the tile's region
-    /// and gets only that part of the window ([`Analysed::region`]): the halo that only the
+    /// and gets only that part of the window ([`Analysed::into_region`]): the halo that only the
     /// analysis needed is dropped first.
     pub(super) fn each_tile(
         &self,
@@ -166,14 +163,7 @@ impl ViewSpec {
                 None if wants_lines => lines = t.time("lines", || self.find_lines(&a.gb, Some(&a.desc))),
                 None => {}
             }
-            let region = tile.region.scaled(plan.supersample);
-            let a = match region_only.then(|| a.region(engine, region)).flatten() {
-                Some(part) => {
-                    drop(a);
-                    part
-                }
-                None => a,
-            };
+            let a = if region_only { a.into_region(engine, tile.region.scaled(plan.supersample)) } else { a };
             each(tile, &a, &mut t)?;
             total.accumulate(t);
         }
@@ -249,15 +239,15 @@ impl Analysed {
     /// The part `region` (frame pixels, inside the window) of this window, for the stages
     /// that read no farther than it: shading, occlusion and the views then run on the
     /// pixels they finish and not on the halo that only the analysis needed (in a tile of a
-    /// 16384² cartoon the window holds about eight times its core). `None` where `region`
-    /// is the whole window.
-    pub(super) fn region(&self, engine: &Engine, region: Rect) -> Option<Analysed> {
+    /// 16384² cartoon the window holds about eight times its core). The window is dropped
+    /// once the part is copied.
+    pub(super) fn into_region(self, engine: &Engine, region: Rect) -> Analysed {
         if region == self.window {
-            return None;
+            return self;
         }
         let desc = self.desc.crop(&self.window, &region);
         let at = self.window.local(&region);
-        Some(Analysed {
+        Analysed {
             gpu_gb: self.gpu_gb.cropped(&engine.gpu, (at.x, at.y), (region.w, region.h)),
             curv: crate::analysis::GpuDescriptor::upload_curv(&engine.gpu, &desc),
             gb: self.gb.crop(&self.window, &region),
@@ -265,7 +255,7 @@ impl Analysed {
             camera: self.camera,
             placement: self.placement,
             window: region,
-        })
+        }
     }
 }
 
